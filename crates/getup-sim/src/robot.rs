@@ -1,0 +1,325 @@
+//! A robot = its spec + the compiled MuJoCo scene (model + ground) + the indices getup needs.
+
+use crate::error::{Result, SimError};
+use crate::spec::RobotSpec;
+use mujoco_rs::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Where a joint of the spec lives in MuJoCo's arrays.
+#[derive(Debug, Clone)]
+pub struct JointIndex {
+    pub qpos: usize,
+    pub dof: usize,
+    /// The model's joint range.
+    pub range: [f64; 2],
+    /// Range of target angles the action (-1, 1) maps onto.
+    pub action_range: [f64; 2],
+}
+
+/// A loaded and checked robot. Shared read-only by every world that simulates it.
+pub struct Robot {
+    pub spec: RobotSpec,
+    pub spec_path: PathBuf,
+    pub model_path: PathBuf,
+    /// The compiled scene: robot plus flat ground. Worlds clone it.
+    pub model: MjModel,
+    pub base_body: usize,
+    /// qpos address of the free joint (position xyz then quaternion wxyz); qvel address `base_dof`.
+    pub base_qpos: usize,
+    pub base_dof: usize,
+    pub joints: Vec<JointIndex>,
+    pub extremity_sites: Vec<usize>,
+    pub feet: Vec<usize>,
+    pub upper_body: Vec<usize>,
+    pub torso_body: Option<usize>,
+    pub head_body: Option<usize>,
+    pub left_foot_body: Option<usize>,
+    pub right_foot_body: Option<usize>,
+    pub floor_geom: usize,
+    /// True for every body of the robot (everything but the world body).
+    pub total_mass: f64,
+}
+
+/// Name of the ground geom getup adds to every scene.
+pub const FLOOR: &str = "floor";
+
+impl Robot {
+    /// Loads `robot.toml` (or a folder holding one) and its model, checking one against the other.
+    pub fn load(path: &Path) -> Result<Robot> {
+        let spec_path = if path.is_dir() {
+            path.join("robot.toml")
+        } else {
+            path.to_path_buf()
+        };
+        let spec = RobotSpec::from_file(&spec_path)?;
+        let model_path = spec_path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&spec.model);
+        if !model_path.is_file() {
+            return Err(SimError::field(
+                &spec_path,
+                "model",
+                format!("model file {} does not exist", model_path.display()),
+            ));
+        }
+        let model = compile_scene(&model_path)?;
+        Self::index(spec, spec_path, model_path, model)
+    }
+
+    fn index(
+        spec: RobotSpec,
+        spec_path: PathBuf,
+        model_path: PathBuf,
+        model: MjModel,
+    ) -> Result<Robot> {
+        let f = |field: String, msg: String| SimError::field(&spec_path, field, msg);
+        if model.nu() > 0 {
+            return Err(SimError::Model {
+                file: model_path.clone(),
+                message: format!(
+                    "has {} actuators; getup applies PD torques itself (robot.toml gains), remove them",
+                    model.nu()
+                ),
+            });
+        }
+        let body_id = |field: &str, name: &str| {
+            model
+                .name_to_id(MjtObjBase::mjOBJ_BODY, name)
+                .ok_or_else(|| {
+                    f(
+                        field.into(),
+                        format!("no body named `{name}` in {}", model_path.display()),
+                    )
+                })
+        };
+        let base_body = body_id("base.body", &spec.base.body)?;
+        let base_joint = (0..model.njnt() as usize)
+            .find(|&j| {
+                model.jnt_bodyid()[j] as usize == base_body
+                    && model.jnt_type()[j] == MjtJoint::mjJNT_FREE
+            })
+            .ok_or_else(|| {
+                f(
+                    "base.body".into(),
+                    format!("body `{}` has no free joint", spec.base.body),
+                )
+            })?;
+        let base_qpos = model.jnt_qposadr()[base_joint] as usize;
+        let base_dof = model.jnt_dofadr()[base_joint] as usize;
+
+        let mut joints = Vec::with_capacity(spec.joints.len());
+        for (i, js) in spec.joints.iter().enumerate() {
+            let field = format!("joints[{i}].name");
+            let id = model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, &js.name)
+                .ok_or_else(|| {
+                    f(
+                        field.clone(),
+                        format!("no joint named `{}` in {}", js.name, model_path.display()),
+                    )
+                })?;
+            let kind = model.jnt_type()[id];
+            if kind != MjtJoint::mjJNT_HINGE && kind != MjtJoint::mjJNT_SLIDE {
+                return Err(f(
+                    field,
+                    format!("joint `{}` is not a hinge or slide joint", js.name),
+                ));
+            }
+            let limited = model.jnt_limited()[id];
+            let range = model.jnt_range()[id];
+            let action_range = match (js.action_range, limited) {
+                (Some(r), _) => r,
+                (None, true) => range,
+                (None, false) => {
+                    return Err(f(
+                        format!("joints[{i}].action_range"),
+                        format!(
+                            "joint `{}` has no range in the model, so robot.toml must give one",
+                            js.name
+                        ),
+                    ));
+                }
+            };
+            joints.push(JointIndex {
+                qpos: model.jnt_qposadr()[id] as usize,
+                dof: model.jnt_dofadr()[id] as usize,
+                range: if limited {
+                    range
+                } else {
+                    [f64::NEG_INFINITY, f64::INFINITY]
+                },
+                action_range,
+            });
+        }
+        let hinge_count = (0..model.njnt() as usize)
+            .filter(|&j| {
+                matches!(
+                    model.jnt_type()[j],
+                    MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE
+                )
+            })
+            .count();
+        if hinge_count != joints.len() {
+            return Err(f(
+                "joints".into(),
+                format!(
+                    "lists {} joints but the model has {hinge_count} hinge/slide joints",
+                    joints.len()
+                ),
+            ));
+        }
+        for (p, posture) in spec.postures.iter().enumerate() {
+            for (k, (&q, j)) in posture.joints.iter().zip(&joints).enumerate() {
+                if q < j.range[0] - 1e-6 || q > j.range[1] + 1e-6 {
+                    return Err(f(
+                        format!("postures[{p}].joints[{k}] ({})", posture.name),
+                        format!(
+                            "{q} is outside the range [{}, {}] of `{}`",
+                            j.range[0], j.range[1], spec.joints[k].name
+                        ),
+                    ));
+                }
+            }
+        }
+        let mut extremity_sites = Vec::new();
+        for (i, name) in spec.bodies.extremity_sites.iter().enumerate() {
+            extremity_sites.push(model.name_to_id(MjtObjBase::mjOBJ_SITE, name).ok_or_else(
+                || {
+                    f(
+                        format!("bodies.extremity_sites[{i}]"),
+                        format!("no site named `{name}` in {}", model_path.display()),
+                    )
+                },
+            )?);
+        }
+        let ids = |field: &str, names: &[String]| -> Result<Vec<usize>> {
+            names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| body_id(&format!("{field}[{i}]"), n))
+                .collect()
+        };
+        let feet = ids("bodies.feet", &spec.bodies.feet)?;
+        let upper_body = ids("bodies.upper_body", &spec.bodies.upper_body)?;
+        let opt = |field: &str, name: &Option<String>| {
+            name.as_deref().map(|n| body_id(field, n)).transpose()
+        };
+        let torso_body = opt("bodies.torso", &spec.bodies.torso)?;
+        let head_body = opt("bodies.head", &spec.bodies.head)?;
+        let left_foot_body = opt("bodies.left_foot", &spec.bodies.left_foot)?;
+        let right_foot_body = opt("bodies.right_foot", &spec.bodies.right_foot)?;
+        let floor_geom = model
+            .name_to_id(MjtObjBase::mjOBJ_GEOM, FLOOR)
+            .expect("scene adds the floor");
+        let total_mass = model.body_subtreemass()[base_body];
+        Ok(Robot {
+            spec,
+            spec_path,
+            model_path,
+            model,
+            base_body,
+            base_qpos,
+            base_dof,
+            joints,
+            extremity_sites,
+            feet,
+            upper_body,
+            torso_body,
+            head_body,
+            left_foot_body,
+            right_foot_body,
+            floor_geom,
+            total_mass,
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn body_name(&self, body: usize) -> &str {
+        self.model
+            .id_to_name(MjtObjBase::mjOBJ_BODY, body)
+            .unwrap_or("?")
+    }
+
+    /// Number of bodies in the model, world body included.
+    pub fn nbody(&self) -> usize {
+        self.model.nbody() as usize
+    }
+}
+
+/// Compiles the robot's MJCF with getup's ground and light added.
+fn compile_scene(model_path: &Path) -> Result<MjModel> {
+    let model_err = |message: String| SimError::Model {
+        file: model_path.to_path_buf(),
+        message,
+    };
+    let mut spec = MjSpec::from_xml(model_path).map_err(|e| model_err(e.to_string()))?;
+    let world = spec.world_body_mut();
+    world
+        .add_geom()
+        .with_type(MjtGeomBase::mjGEOM_PLANE)
+        .with_size([0.0, 0.0, 0.05])
+        .with_rgba([0.85, 0.85, 0.8, 1.0])
+        // Stiff ground: solref 0.005 keeps penetration ~2 mm where MuJoCo's 0.02 lets bodies sink cm.
+        .with_solref([0.005, 1.0])
+        .with_friction([1.0, 0.005, 0.0001])
+        .set_name(FLOOR)
+        .map_err(|e| model_err(e.to_string()))?;
+    world
+        .add_light()
+        .with_pos([0.0, -1.0, 3.0])
+        .with_dir([0.0, 0.3, -1.0]);
+    spec.compile().map_err(|e| model_err(e.to_string()))
+}
+
+/// The folder of bundled robots: `$GETUP_ROBOTS`, else `./robots`, else the source tree's.
+pub fn robots_dir() -> PathBuf {
+    if let Ok(dir) = std::env::var("GETUP_ROBOTS") {
+        return PathBuf::from(dir);
+    }
+    let local = PathBuf::from("robots");
+    if local.is_dir() {
+        return local;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
+}
+
+/// Resolves `--robot`: a bundled robot's name, a robot folder, or a `robot.toml` path.
+pub fn find_robot(name_or_path: &str) -> Result<PathBuf> {
+    let p = Path::new(name_or_path);
+    if p.is_file() || p.join("robot.toml").is_file() {
+        return Ok(p.to_path_buf());
+    }
+    let dir = robots_dir().join(name_or_path);
+    if dir.join("robot.toml").is_file() {
+        return Ok(dir);
+    }
+    Err(SimError::UnknownRobot {
+        name: name_or_path.to_string(),
+        searched: format!(
+            "{} (known: {})",
+            robots_dir().display(),
+            list_robots().join(", ")
+        ),
+    })
+}
+
+/// Names of the bundled robots, sorted.
+pub fn list_robots() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(robots_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().join("robot.toml").is_file())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}

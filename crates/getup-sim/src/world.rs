@@ -1,0 +1,274 @@
+//! One simulated world: a robot on the ground, driven by joint PD control at the physics rate.
+
+use crate::math::{self, Quat, Vec3};
+use crate::robot::Robot;
+use mujoco_rs::mujoco_c::mjtWarning;
+use mujoco_rs::prelude::*;
+use std::sync::Arc;
+
+/// What a physics step reports about numerical health.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepHealth {
+    Ok,
+    /// MuJoCo flagged a bad acceleration, or the state is no longer finite.
+    Unstable,
+}
+
+pub struct World {
+    pub robot: Arc<Robot>,
+    data: MjData<Box<MjModel>>,
+    /// Last commanded (clipped) joint torques, in spec joint order.
+    torques: Vec<f64>,
+    /// Per-body flag: touches the ground, refreshed by `refresh_contacts`.
+    ground_contact: Vec<bool>,
+    bad_qacc_seen: i32,
+}
+
+impl World {
+    pub fn new(robot: Arc<Robot>, timestep: f64) -> World {
+        let mut model = Box::new(robot.model.clone());
+        model.opt_mut().timestep = timestep;
+        let data = MjData::new(model);
+        let nbody = robot.nbody();
+        let dof = robot.dof();
+        let mut w = World {
+            robot,
+            data,
+            torques: vec![0.0; dof],
+            ground_contact: vec![false; nbody],
+            bad_qacc_seen: 0,
+        };
+        w.data.forward();
+        w
+    }
+
+    pub fn timestep(&self) -> f64 {
+        self.data.model_opt().timestep
+    }
+
+    pub fn time(&self) -> f64 {
+        self.data.time()
+    }
+
+    pub fn data(&self) -> &MjData<Box<MjModel>> {
+        &self.data
+    }
+
+    /// Puts the robot at a pose with zero velocity (and computes kinematics).
+    pub fn set_pose(&mut self, base_pos: Vec3, base_quat: Quat, joints: &[f64]) {
+        self.data.reset();
+        let r = &self.robot;
+        let qpos = self.data.qpos_mut();
+        qpos[r.base_qpos..r.base_qpos + 3].copy_from_slice(&base_pos);
+        qpos[r.base_qpos + 3..r.base_qpos + 7].copy_from_slice(&base_quat);
+        for (j, &q) in r.joints.iter().zip(joints) {
+            qpos[j.qpos] = q;
+        }
+        self.torques.iter_mut().for_each(|t| *t = 0.0);
+        self.bad_qacc_seen = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number;
+        self.data.forward();
+        self.refresh_contacts();
+    }
+
+    /// Signed distance from the robot's lowest point to the ground (m), by MuJoCo's geom distance.
+    pub fn ground_clearance(&mut self) -> f64 {
+        let floor = self.robot.floor_geom;
+        let ngeom = self.robot.model.ngeom() as usize;
+        let mut lowest = f64::INFINITY;
+        for g in 0..ngeom {
+            if g == floor || self.robot.model.geom_bodyid()[g] == 0 {
+                continue;
+            }
+            if self.robot.model.geom_contype()[g] == 0
+                && self.robot.model.geom_conaffinity()[g] == 0
+            {
+                continue;
+            }
+            lowest = lowest.min(self.data.geom_distance(g, floor, 10.0, None));
+        }
+        lowest
+    }
+
+    /// Moves the base vertically so the lowest point is `clearance` above the ground.
+    pub fn lift_to_clearance(&mut self, clearance: f64) {
+        let dz = clearance - self.ground_clearance();
+        let z = self.robot.base_qpos + 2;
+        self.data.qpos_mut()[z] += dz;
+        self.data.forward();
+        self.refresh_contacts();
+    }
+
+    /// True when two robot geoms touch at the current pose (adjacent bodies excluded by MuJoCo).
+    pub fn self_collides(&mut self) -> bool {
+        self.data.kinematics();
+        self.data.collision();
+        let floor = self.robot.floor_geom as i32;
+        self.data
+            .contact()
+            .iter()
+            .any(|c| c.geom1 != floor && c.geom2 != floor && c.dist < 0.0)
+    }
+
+    /// One physics step with PD torques toward `targets` (spec joint order):
+    /// tau = Kp (q_target - q) - Kd qdot, clipped to the torque limit.
+    pub fn pd_step(&mut self, targets: &[f64]) -> StepHealth {
+        let r = &self.robot;
+        let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
+        for (i, (j, js)) in r.joints.iter().zip(&r.spec.joints).enumerate() {
+            let tau = js.kp * (targets[i] - qpos[j.qpos]) - js.kd * qvel[j.dof];
+            self.torques[i] = tau.clamp(-js.torque_limit, js.torque_limit);
+        }
+        let applied = self.data.qfrc_applied_mut();
+        for (j, &t) in r.joints.iter().zip(&self.torques) {
+            applied[j.dof] = t;
+        }
+        self.data.step();
+        self.health()
+    }
+
+    fn health(&mut self) -> StepHealth {
+        let bad = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number;
+        let finite = self
+            .data
+            .qpos()
+            .iter()
+            .chain(self.data.qvel())
+            .all(|x| x.is_finite());
+        if bad != self.bad_qacc_seen || !finite {
+            self.bad_qacc_seen = bad;
+            StepHealth::Unstable
+        } else {
+            StepHealth::Ok
+        }
+    }
+
+    /// Recomputes which bodies touch the ground from MuJoCo's contact list.
+    pub fn refresh_contacts(&mut self) {
+        self.ground_contact.iter_mut().for_each(|c| *c = false);
+        let floor = self.robot.floor_geom as i32;
+        let body_of = self.robot.model.geom_bodyid();
+        for c in self.data.contact() {
+            if c.dist > 0.0 {
+                continue;
+            }
+            let other = if c.geom1 == floor {
+                c.geom2
+            } else if c.geom2 == floor {
+                c.geom1
+            } else {
+                continue;
+            };
+            self.ground_contact[body_of[other as usize] as usize] = true;
+        }
+    }
+
+    /// Per body (MuJoCo body id): touches the ground. Valid after a step or `refresh_contacts`.
+    pub fn ground_contacts(&self) -> &[bool] {
+        &self.ground_contact
+    }
+
+    /// Applies a constant world-frame force (N) at the base's centre of mass until changed.
+    pub fn set_base_force(&mut self, force: Vec3) {
+        let b = self.robot.base_body;
+        self.data.xfrc_applied_mut()[b] = [force[0], force[1], force[2], 0.0, 0.0, 0.0];
+    }
+
+    /// Sets the sliding friction of every geom, so every contact uses `mu`
+    /// (MuJoCo takes the larger coefficient of the two geoms in a contact).
+    pub fn set_friction(&mut self, mu: f64) {
+        // SAFETY: friction is a plain per-geom parameter that MuJoCo reads each step.
+        let model = unsafe { self.data.model_mut() };
+        for f in model.geom_friction_mut() {
+            f[0] = mu;
+        }
+        self.data.forward();
+    }
+
+    /// Sets gravity (m/s^2), for experiments and tests.
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.data.model_opt_mut().gravity = g;
+    }
+
+    /// Total linear momentum of the robot (kg m/s), from the base subtree's centre-of-mass velocity.
+    pub fn linear_momentum(&mut self) -> Vec3 {
+        self.data.subtree_vel();
+        let v = self.data.subtree_linvel()[self.robot.base_body];
+        let m = self.robot.total_mass;
+        [m * v[0], m * v[1], m * v[2]]
+    }
+
+    pub fn joint_positions(&self, out: &mut [f64]) {
+        let qpos = self.data.qpos();
+        for (o, j) in out.iter_mut().zip(&self.robot.joints) {
+            *o = qpos[j.qpos];
+        }
+    }
+
+    pub fn joint_velocities(&self, out: &mut [f64]) {
+        let qvel = self.data.qvel();
+        for (o, j) in out.iter_mut().zip(&self.robot.joints) {
+            *o = qvel[j.dof];
+        }
+    }
+
+    /// The clipped torques of the last PD step, spec joint order.
+    pub fn joint_torques(&self) -> &[f64] {
+        &self.torques
+    }
+
+    pub fn base_position(&self) -> Vec3 {
+        self.data.xpos()[self.robot.base_body]
+    }
+
+    /// Base rotation, body to world, row-major.
+    pub fn base_xmat(&self) -> [f64; 9] {
+        self.data.xmat()[self.robot.base_body]
+    }
+
+    pub fn body_position(&self, body: usize) -> Vec3 {
+        self.data.xpos()[body]
+    }
+
+    pub fn body_xmat(&self, body: usize) -> [f64; 9] {
+        self.data.xmat()[body]
+    }
+
+    pub fn site_position(&self, site: usize) -> Vec3 {
+        self.data.site_xpos()[site]
+    }
+
+    /// Linear velocity of the base origin in the world frame (MuJoCo's free-joint qvel[0..3]).
+    pub fn base_linear_velocity_world(&self) -> Vec3 {
+        let d = self.robot.base_dof;
+        let v = self.data.qvel();
+        [v[d], v[d + 1], v[d + 2]]
+    }
+
+    /// Angular velocity of the base in its own frame (MuJoCo's free-joint qvel[3..6]).
+    pub fn base_angular_velocity_body(&self) -> Vec3 {
+        let d = self.robot.base_dof + 3;
+        let v = self.data.qvel();
+        [v[d], v[d + 1], v[d + 2]]
+    }
+
+    /// Gravity direction (unit) in the base frame.
+    pub fn gravity_in_base(&self) -> Vec3 {
+        math::world_to_body(&self.base_xmat(), &[0.0, 0.0, -1.0])
+    }
+
+    /// Base roll and pitch (rad).
+    pub fn base_roll_pitch(&self) -> (f64, f64) {
+        math::roll_pitch(&self.base_xmat())
+    }
+
+    /// Largest absolute generalized velocity: a cheap "has it settled" measure.
+    pub fn max_speed(&self) -> f64 {
+        self.data.qvel().iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+
+    /// Full integration state, for bit-exact replays and determinism checks.
+    pub fn integration_state(&self) -> Box<[f64]> {
+        self.data
+            .state(mujoco_rs::mujoco_c::mjtState::mjSTATE_INTEGRATION as u32)
+    }
+}

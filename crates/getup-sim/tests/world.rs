@@ -1,0 +1,149 @@
+//! The MuJoCo world: PD control, contacts, self-collision, pushes, friction.
+
+use getup_sim::math::quat_from_rpy;
+use getup_sim::{Robot, StepHealth, World};
+use std::path::Path;
+use std::sync::Arc;
+
+fn a1() -> Arc<Robot> {
+    Arc::new(Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1")).unwrap())
+}
+
+fn standing(robot: &Robot) -> Vec<f64> {
+    robot.spec.posture("standing").unwrap().joints.clone()
+}
+
+#[test]
+fn model_mass_is_close_to_the_reference() {
+    let r = a1();
+    let rel = (r.total_mass - r.spec.reference_mass).abs() / r.spec.reference_mass;
+    assert!(
+        rel < 0.10,
+        "mass {} vs {}",
+        r.total_mass,
+        r.spec.reference_mass
+    );
+}
+
+#[test]
+fn self_collision_is_detected_between_legs() {
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    let mut q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    assert!(!w.self_collides(), "standing is free of self-collision");
+    // Front-right leg swung back so its foot lands on the rear-right thigh.
+    q[0..3].copy_from_slice(&[0.0, 1.87, -0.916]);
+    q[6..9].copy_from_slice(&[0.0, 0.0, -1.6]);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    assert!(w.self_collides());
+}
+
+#[test]
+fn pd_torques_follow_the_law_and_are_clipped() {
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    let q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    // Small error: tau = Kp * error (velocity is zero at the first step).
+    let mut t = q.clone();
+    t[1] += 0.01;
+    w.pd_step(&t);
+    let kp = r.spec.joints[1].kp;
+    assert!((w.joint_torques()[1] - kp * 0.01).abs() < 1e-9);
+    // Large error: clipped to the limit.
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    t[1] = q[1] + 2.0;
+    t[2] = q[2] - 2.0;
+    w.pd_step(&t);
+    assert_eq!(w.joint_torques()[1], r.spec.joints[1].torque_limit);
+    assert_eq!(w.joint_torques()[2], -r.spec.joints[2].torque_limit);
+}
+
+#[test]
+fn ground_is_stiff_under_saturated_torques() {
+    // Lying on its back while every joint swings between its limits at full torque: bodies
+    // must not sink into the floor (solref 0.005 keeps the mean near 2 mm; MuJoCo's default
+    // 0.02 lets them reach centimetres). Peaks come from feet striking at high speed.
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    let q = standing(&r);
+    w.set_pose(
+        [0.0, 0.0, 1.0],
+        quat_from_rpy(std::f64::consts::PI, 0.0, 0.0),
+        &q,
+    );
+    w.lift_to_clearance(0.0);
+    let floor = r.floor_geom as i32;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for i in 0..1500 {
+        let up = (i / 100) % 2 == 0;
+        let t: Vec<f64> = r
+            .joints
+            .iter()
+            .map(|j| if up { j.range[1] } else { j.range[0] })
+            .collect();
+        assert_eq!(w.pd_step(&t), StepHealth::Ok);
+        for c in w
+            .data()
+            .contact()
+            .iter()
+            .filter(|c| c.geom1 == floor || c.geom2 == floor)
+        {
+            sum += (-c.dist).max(0.0);
+            n += 1;
+        }
+    }
+    let mean = sum / n as f64;
+    assert!(
+        n > 300 && mean < 0.003,
+        "mean penetration {mean} m over {n} contacts"
+    );
+}
+
+#[test]
+fn a_push_of_force_f_for_0_2_s_gives_impulse_f_times_0_2() {
+    // A free-floating robot without gravity: momentum change = impulse.
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    let q = standing(&r);
+    w.set_pose([0.0, 0.0, 5.0], [1.0, 0.0, 0.0, 0.0], &q);
+    // SAFETY-free way: turn off gravity through the options.
+    let force = 60.0;
+    let hold: Vec<f64> = q.clone();
+    let mut w2 = w;
+    w2.set_gravity([0.0, 0.0, 0.0]);
+    w2.set_base_force([0.0, force, 0.0]);
+    for _ in 0..100 {
+        w2.pd_step(&hold);
+    }
+    w2.set_base_force([0.0, 0.0, 0.0]);
+    w2.pd_step(&hold);
+    let momentum = w2.linear_momentum();
+    let impulse = force * 0.2;
+    assert!(
+        (momentum[1] - impulse).abs() < 0.01 * impulse,
+        "momentum {} vs impulse {impulse}",
+        momentum[1]
+    );
+}
+
+#[test]
+fn friction_is_set_on_every_contact() {
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    w.set_friction(0.3);
+    let q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    w.lift_to_clearance(-0.001);
+    let mut n = 0;
+    for c in w.data().contact() {
+        assert!(
+            (c.friction[0] - 0.3).abs() < 1e-12,
+            "contact friction {}",
+            c.friction[0]
+        );
+        n += 1;
+    }
+    assert!(n >= 4, "all four feet touch");
+}

@@ -1,0 +1,95 @@
+//! Every task constant in one place, with the paper section it comes from.
+//! A run writes this out whole, so a result always says what produced it.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TaskConfig {
+    /// Policy rate (Hz), III.C.
+    pub policy_hz: f64,
+    /// PD control rate = physics rate (Hz), III.C.
+    pub pd_hz: f64,
+    /// Episode length (s): early termination, III.B.2.
+    pub episode_seconds: f64,
+    /// Feedback-state filter: Butterworth order and cut-off (Hz), III.C.1.
+    pub state_filter_order: u32,
+    pub state_filter_hz: f64,
+    /// Action filter on the policy output: Butterworth order and cut-off (Hz), III.E.
+    pub action_filter_order: u32,
+    pub action_filter_hz: f64,
+    /// Success (IV.E): |roll| and |pitch| below this (rad).
+    pub success_max_tilt: f64,
+    /// RSI (IV.B) pitch ~ U(-p, p); the roll range is robot-specific (`initial_states.rsi_max_roll`).
+    pub rsi_max_pitch: f64,
+    /// RSI drop: the lowest point starts this far above the ground (m).
+    pub rsi_drop_height: f64,
+    /// Key postures start this far above the ground (m) and settle under PD for `ksi_settle_seconds`.
+    pub ksi_drop_height: f64,
+    pub ksi_settle_seconds: f64,
+    /// RSI starts settle this long before the episode (0 in training: "dropped above the ground").
+    pub rsi_settle_seconds: f64,
+    /// RSI: give up looking for a pose free of self-collision after this many tries.
+    pub rsi_max_tries: usize,
+}
+
+impl Default for TaskConfig {
+    fn default() -> Self {
+        TaskConfig {
+            policy_hz: 25.0,
+            pd_hz: 500.0,
+            episode_seconds: 10.0,
+            state_filter_order: 2,
+            state_filter_hz: 10.0,
+            action_filter_order: 1,
+            action_filter_hz: 5.0,
+            success_max_tilt: FRAC_PI_4,
+            rsi_max_pitch: FRAC_PI_2,
+            rsi_drop_height: 0.1,
+            ksi_drop_height: 0.005,
+            ksi_settle_seconds: 0.5,
+            rsi_settle_seconds: 0.0,
+            rsi_max_tries: 1000,
+        }
+    }
+}
+
+impl TaskConfig {
+    /// Physics (= PD) steps per policy step.
+    pub fn substeps(&self) -> usize {
+        (self.pd_hz / self.policy_hz).round() as usize
+    }
+
+    pub fn timestep(&self) -> f64 {
+        1.0 / self.pd_hz
+    }
+
+    /// Policy steps per episode.
+    pub fn episode_steps(&self) -> usize {
+        (self.episode_seconds * self.policy_hz).round() as usize
+    }
+
+    pub fn check(&self) -> Result<(), String> {
+        let sub = self.pd_hz / self.policy_hz;
+        if (sub - sub.round()).abs() > 1e-9 || sub < 1.0 {
+            return Err(format!(
+                "pd_hz ({}) must be a whole multiple of policy_hz ({})",
+                self.pd_hz, self.policy_hz
+            ));
+        }
+        // Both filters run at the PD rate: their cut-offs must sit well below its Nyquist rate.
+        for (name, hz) in [
+            ("state_filter_hz", self.state_filter_hz),
+            ("action_filter_hz", self.action_filter_hz),
+        ] {
+            if !(hz > 0.0 && hz < self.pd_hz / 2.0) {
+                return Err(format!("{name} ({hz}) must lie in (0, pd_hz/2)"));
+            }
+        }
+        if self.episode_seconds <= 0.0 {
+            return Err("episode_seconds must be > 0".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,446 @@
+//! The fall-recovery task (III.B-III.F) as an [`Env`]:
+//!
+//! Observation (Table I), every part in the base frame and low-passed (2nd-order Butterworth,
+//! 10 Hz) at the PD rate:
+//!   gravity direction (3) | base angular velocity (3) | base linear velocity (3) |
+//!   joint positions (n) | joint velocities (n) | extremity positions (3 per site: 12)
+//! -> 45 for a 12-DoF quadruped.
+//!
+//! Action: a = tanh(u) in (-1, 1) per joint, mapped linearly onto the joint's action range as a
+//! target angle; held for one policy period (25 Hz) and low-passed (1st-order Butterworth, 5 Hz)
+//! at the PD rate (500 Hz), where PD turns it into clipped torques.
+//!
+//! Why both filters run at 500 Hz: a 10 Hz cut-off is close to the 12.5 Hz Nyquist limit of the
+//! 25 Hz policy rate, where a digital filter is badly warped; at 500 Hz it is a clean low-pass, and
+//! the action filter then also interpolates the 25 Hz targets instead of stepping them.
+//!
+//! Reward: Table IV/V terms from the robot spec (see `reward`). Episode: 10 s, then truncated.
+
+use crate::config::TaskConfig;
+use crate::filter::Butterworth;
+use crate::init::InitMode;
+use crate::reward::{self, RewardInputs, RewardTargets, RewardTerms};
+use getup_rl::{Env, Step};
+use getup_sim::math::{self, quat_from_rpy};
+use getup_sim::{Robot, StepHealth, World};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+/// Observation size for a robot: Table I.
+pub fn observation_size(robot: &Robot) -> usize {
+    9 + 2 * robot.dof() + 3 * robot.extremity_sites.len()
+}
+
+/// Where each part of the observation starts.
+#[derive(Debug, Clone, Copy)]
+pub struct ObsLayout {
+    pub gravity: usize,
+    pub angular_velocity: usize,
+    pub linear_velocity: usize,
+    pub joint_positions: usize,
+    pub joint_velocities: usize,
+    pub extremities: usize,
+    pub len: usize,
+}
+
+impl ObsLayout {
+    pub fn of(robot: &Robot) -> ObsLayout {
+        let n = robot.dof();
+        ObsLayout {
+            gravity: 0,
+            angular_velocity: 3,
+            linear_velocity: 6,
+            joint_positions: 9,
+            joint_velocities: 9 + n,
+            extremities: 9 + 2 * n,
+            len: observation_size(robot),
+        }
+    }
+}
+
+/// Task-level facts about the state, judged on the true (unfiltered) state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Status {
+    pub success: bool,
+    pub only_feet_touch: bool,
+    pub roll: f64,
+    pub pitch: f64,
+    pub base_height: f64,
+}
+
+pub struct FallRecovery {
+    world: World,
+    cfg: TaskConfig,
+    init: InitMode,
+    layout: ObsLayout,
+    state_filter: Butterworth,
+    action_filter: Butterworth,
+    raw: Vec<f64>,
+    filtered: Vec<f64>,
+    /// Policy targets (rad) before and after the action filter.
+    commanded: Vec<f64>,
+    targets: Vec<f64>,
+    scratch_q: Vec<f64>,
+    steps: usize,
+    last_reward: RewardTerms,
+    /// Name of the key posture the episode started from (None for RSI).
+    start_posture: Option<String>,
+}
+
+impl FallRecovery {
+    pub fn new(robot: Arc<Robot>, cfg: TaskConfig, init: InitMode) -> Result<FallRecovery, String> {
+        cfg.check()?;
+        init.check(&robot.spec)?;
+        let layout = ObsLayout::of(&robot);
+        let n = robot.dof();
+        let world = World::new(robot, cfg.timestep());
+        Ok(FallRecovery {
+            state_filter: Butterworth::new(
+                cfg.state_filter_order,
+                cfg.state_filter_hz,
+                cfg.pd_hz,
+                layout.len,
+            ),
+            action_filter: Butterworth::new(
+                cfg.action_filter_order,
+                cfg.action_filter_hz,
+                cfg.pd_hz,
+                n,
+            ),
+            raw: vec![0.0; layout.len],
+            filtered: vec![0.0; layout.len],
+            commanded: vec![0.0; n],
+            targets: vec![0.0; n],
+            scratch_q: vec![0.0; n],
+            steps: 0,
+            last_reward: RewardTerms::default(),
+            start_posture: None,
+            world,
+            cfg,
+            init,
+            layout,
+        })
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    pub fn robot(&self) -> &Arc<Robot> {
+        &self.world.robot
+    }
+
+    pub fn config(&self) -> &TaskConfig {
+        &self.cfg
+    }
+
+    pub fn layout(&self) -> ObsLayout {
+        self.layout
+    }
+
+    pub fn set_init(&mut self, init: InitMode) -> Result<(), String> {
+        init.check(&self.world.robot.spec)?;
+        self.init = init;
+        Ok(())
+    }
+
+    pub fn start_posture(&self) -> Option<&str> {
+        self.start_posture.as_deref()
+    }
+
+    pub fn last_reward(&self) -> &RewardTerms {
+        &self.last_reward
+    }
+
+    /// Policy steps taken in this episode.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Target angles (rad) the PD loop currently tracks (after the action filter).
+    pub fn pd_targets(&self) -> &[f64] {
+        &self.targets
+    }
+
+    /// The action that keeps the current PD targets (right after a reset: the start posture).
+    pub fn hold_action(&self) -> Vec<f32> {
+        (0..self.targets.len())
+            .map(|i| self.target_to_action(i, self.targets[i]) as f32)
+            .collect()
+    }
+
+    /// Maps an action in (-1, 1) to a target angle in the joint's action range.
+    pub fn action_to_target(&self, joint: usize, a: f64) -> f64 {
+        let [lo, hi] = self.world.robot.joints[joint].action_range;
+        lo + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
+    }
+
+    /// The inverse of [`Self::action_to_target`]: an angle in action space (clipped to [-1, 1]).
+    pub fn target_to_action(&self, joint: usize, q: f64) -> f64 {
+        let [lo, hi] = self.world.robot.joints[joint].action_range;
+        (2.0 * (q - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0)
+    }
+
+    /// Writes the unfiltered observation of the current state into `self.raw`.
+    fn observe_raw(&mut self) {
+        let w = &self.world;
+        let l = self.layout;
+        let xmat = w.base_xmat();
+        let base = w.base_position();
+        self.raw[l.gravity..l.gravity + 3].copy_from_slice(&w.gravity_in_base());
+        self.raw[l.angular_velocity..l.angular_velocity + 3]
+            .copy_from_slice(&w.base_angular_velocity_body());
+        let v = math::world_to_body(&xmat, &w.base_linear_velocity_world());
+        self.raw[l.linear_velocity..l.linear_velocity + 3].copy_from_slice(&v);
+        let n = w.robot.dof();
+        w.joint_positions(&mut self.raw[l.joint_positions..l.joint_positions + n]);
+        w.joint_velocities(&mut self.raw[l.joint_velocities..l.joint_velocities + n]);
+        for (k, &site) in w.robot.extremity_sites.iter().enumerate() {
+            let p = math::world_to_body(&xmat, &math::sub(&w.site_position(site), &base));
+            self.raw[l.extremities + 3 * k..l.extremities + 3 * k + 3].copy_from_slice(&p);
+        }
+    }
+
+    /// Success of IV.E, on the true state: only feet touch the ground (and at least one does),
+    /// |roll| and |pitch| below the tilt limit, base above the robot's success height.
+    pub fn status(&self) -> Status {
+        let w = &self.world;
+        let r = &w.robot;
+        let contacts = w.ground_contacts();
+        let foot_down = r.feet.iter().any(|&b| contacts[b]);
+        let other_down = contacts
+            .iter()
+            .enumerate()
+            .any(|(b, &c)| c && !r.feet.contains(&b));
+        let (roll, pitch) = w.base_roll_pitch();
+        let base_height = w.base_position()[2];
+        let only_feet_touch = foot_down && !other_down;
+        let tilt = self.cfg.success_max_tilt;
+        Status {
+            success: only_feet_touch
+                && roll.abs() < tilt
+                && pitch.abs() < tilt
+                && base_height > r.spec.base.success_height,
+            only_feet_touch,
+            roll,
+            pitch,
+            base_height,
+        }
+    }
+
+    fn reward_inputs(&self) -> RewardInputs {
+        let w = &self.world;
+        let r = &w.robot;
+        let contacts = w.ground_contacts();
+        let base = w.base_position();
+        let xy = |b: usize| {
+            let p = w.body_position(b);
+            [p[0], p[1]]
+        };
+        let mut qd = vec![0.0; r.dof()];
+        w.joint_velocities(&mut qd);
+        RewardInputs {
+            gravity_base: w.gravity_in_base(),
+            base_height: base[2],
+            base_velocity_world: w.base_linear_velocity_world(),
+            base_xy: [base[0], base[1]],
+            torques: w.joint_torques().to_vec(),
+            joint_velocities: qd,
+            upper_body_contact: r.upper_body.iter().any(|&b| contacts[b]),
+            gravity_torso: r
+                .torso_body
+                .map(|b| math::world_to_body(&w.body_xmat(b), &[0.0, 0.0, -1.0])),
+            head_height: r.head_body.map(|b| w.body_position(b)[2]),
+            left_foot_xy: r.left_foot_body.map(xy),
+            right_foot_xy: r.right_foot_body.map(xy),
+        }
+    }
+
+    fn reward_targets(&self) -> RewardTargets {
+        let spec = &self.world.robot.spec;
+        RewardTargets {
+            base_height: spec.base.nominal_height,
+            head_height: spec.bodies.head_nominal_height,
+        }
+    }
+
+    /// Puts the robot in a key posture on the ground and lets it settle under PD.
+    /// Returns false if the simulation went unstable while settling.
+    pub fn place_posture(&mut self, posture_index: usize) -> bool {
+        let p = &self.world.robot.spec.postures[posture_index];
+        let (roll, pitch, joints, name) = (p.roll, p.pitch, p.joints.clone(), p.name.clone());
+        self.world
+            .set_pose([0.0, 0.0, 1.0], quat_from_rpy(roll, pitch, 0.0), &joints);
+        self.world.lift_to_clearance(self.cfg.ksi_drop_height);
+        self.start_posture = Some(name);
+        self.settle(joints, self.cfg.ksi_settle_seconds)
+    }
+
+    /// Random base roll/pitch and joint angles without self-collision, dropped from above.
+    fn place_random(&mut self, rng: &mut ChaCha8Rng) -> bool {
+        let robot = self.world.robot.clone();
+        let max_roll = robot.spec.initial_states.rsi_max_roll;
+        let mut joints = vec![0.0; robot.dof()];
+        for _ in 0..self.cfg.rsi_max_tries {
+            let roll = rng.random_range(-max_roll..=max_roll);
+            let pitch = rng.random_range(-self.cfg.rsi_max_pitch..=self.cfg.rsi_max_pitch);
+            for (q, j) in joints.iter_mut().zip(&robot.joints) {
+                *q = rng.random_range(j.action_range[0]..=j.action_range[1]);
+            }
+            self.world
+                .set_pose([0.0, 0.0, 2.0], quat_from_rpy(roll, pitch, 0.0), &joints);
+            if !self.world.self_collides() {
+                break;
+            }
+        }
+        self.world.lift_to_clearance(self.cfg.rsi_drop_height);
+        self.start_posture = None;
+        self.settle(joints, self.cfg.rsi_settle_seconds)
+    }
+
+    /// Holds `joints` under PD for `seconds`; they stay the PD targets when the episode starts.
+    fn settle(&mut self, joints: Vec<f64>, seconds: f64) -> bool {
+        let n = (seconds * self.cfg.pd_hz).round() as usize;
+        for _ in 0..n {
+            if self.world.pd_step(&joints) == StepHealth::Unstable {
+                return false;
+            }
+        }
+        self.world.refresh_contacts();
+        self.targets = joints;
+        true
+    }
+
+    /// Starts the filters at rest: the state filter at the current state, the action filter at
+    /// the targets the start posture was held with (so a "hold" policy keeps it).
+    fn start_episode(&mut self, obs: &mut [f32]) {
+        self.commanded.copy_from_slice(&self.targets);
+        self.action_filter.reset(&self.targets);
+        self.observe_raw();
+        self.state_filter.reset(&self.raw);
+        self.filtered.copy_from_slice(&self.raw);
+        self.steps = 0;
+        self.last_reward = RewardTerms::default();
+        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
+            *o = v as f32;
+        }
+    }
+
+    /// Starts an episode from the given key posture (used by tests, the test rollout, eval).
+    pub fn reset_to_posture(&mut self, name: &str, obs: &mut [f32]) -> Result<(), String> {
+        let i = self
+            .world
+            .robot
+            .spec
+            .postures
+            .iter()
+            .position(|p| p.name == name)
+            .ok_or_else(|| {
+                format!(
+                    "robot `{}` has no posture `{name}`",
+                    self.world.robot.name()
+                )
+            })?;
+        if !self.place_posture(i) {
+            return Err(format!("posture `{name}` is unstable in simulation"));
+        }
+        self.start_episode(obs);
+        Ok(())
+    }
+}
+
+impl Env for FallRecovery {
+    fn obs_dim(&self) -> usize {
+        self.layout.len
+    }
+
+    fn act_dim(&self) -> usize {
+        self.world.robot.dof()
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        // A start that goes unstable while settling is redrawn from the same stream.
+        for _ in 0..100 {
+            let ok = match &self.init {
+                InitMode::Rsi => self.place_random(&mut rng),
+                mode => {
+                    let candidates: Vec<usize> = mode
+                        .postures(&self.world.robot.spec)
+                        .iter()
+                        .map(|p| {
+                            self.world
+                                .robot
+                                .spec
+                                .postures
+                                .iter()
+                                .position(|q| q.name == p.name)
+                                .unwrap()
+                        })
+                        .collect();
+                    let i = candidates[rng.random_range(0..candidates.len())];
+                    self.place_posture(i)
+                }
+            };
+            if ok {
+                break;
+            }
+        }
+        self.start_episode(obs);
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Step {
+        for (i, &a) in action.iter().enumerate().take(self.commanded.len()) {
+            self.commanded[i] = self.action_to_target(i, a as f64);
+        }
+        for _ in 0..self.cfg.substeps() {
+            self.action_filter.apply(&self.commanded, &mut self.targets);
+            if self.world.pd_step(&self.targets) == StepHealth::Unstable {
+                obs.iter_mut().for_each(|o| *o = 0.0);
+                self.steps += 1;
+                return Step {
+                    unstable: true,
+                    terminated: true,
+                    ..Default::default()
+                };
+            }
+            self.observe_raw();
+            self.state_filter.apply(&self.raw, &mut self.filtered);
+        }
+        self.world.refresh_contacts();
+        self.steps += 1;
+        self.last_reward = reward::evaluate(
+            &self.world.robot.spec.reward,
+            self.reward_targets(),
+            &self.reward_inputs(),
+        );
+        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
+            *o = v as f32;
+        }
+        Step {
+            reward: self.last_reward.total as f32,
+            terminated: false,
+            truncated: self.steps >= self.cfg.episode_steps(),
+            unstable: false,
+            success: self.status().success,
+        }
+    }
+
+    fn action_reference(&self, out: &mut [f32]) -> bool {
+        let mut q = vec![0.0; self.world.robot.dof()];
+        self.world.joint_positions(&mut q);
+        for (i, (o, &qi)) in out.iter_mut().zip(&q).enumerate() {
+            *o = self.target_to_action(i, qi) as f32;
+        }
+        true
+    }
+
+    fn metrics(&self) -> Vec<(&'static str, f64)> {
+        self.last_reward.terms.clone()
+    }
+}

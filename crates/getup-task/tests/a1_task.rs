@@ -1,0 +1,325 @@
+//! The A1 fall-recovery task, end to end on MuJoCo.
+
+use getup_rl::{Env, VecEnv};
+use getup_sim::Robot;
+use getup_task::{FallRecovery, InitMode, TaskConfig};
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+fn a1() -> Arc<Robot> {
+    static A1: OnceLock<Arc<Robot>> = OnceLock::new();
+    A1.get_or_init(|| {
+        Arc::new(
+            Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1")).unwrap(),
+        )
+    })
+    .clone()
+}
+
+fn env(init: InitMode) -> FallRecovery {
+    FallRecovery::new(a1(), TaskConfig::default(), init).unwrap()
+}
+
+/// Steps holding the PD targets the episode started with (the "do nothing" policy).
+fn hold(env: &mut FallRecovery, steps: usize, obs: &mut [f32]) -> getup_rl::Step {
+    let a = env.hold_action();
+    let mut last = Default::default();
+    for _ in 0..steps {
+        last = env.step(&a, obs);
+    }
+    last
+}
+
+#[test]
+fn observation_has_45_entries_laid_out_as_table_i() {
+    let mut e = env(InitMode::Posture("standing".into()));
+    let mut obs = vec![0.0f32; e.obs_dim()];
+    assert_eq!(e.obs_dim(), 45);
+    e.reset(0, &mut obs);
+    let l = e.layout();
+    assert_eq!(
+        (
+            l.gravity,
+            l.angular_velocity,
+            l.linear_velocity,
+            l.joint_positions,
+            l.joint_velocities,
+            l.extremities
+        ),
+        (0, 3, 6, 9, 21, 33)
+    );
+    // Upright: gravity straight down the base z axis.
+    assert!(
+        (obs[2] + 1.0).abs() < 0.01 && obs[0].abs() < 0.05 && obs[1].abs() < 0.05,
+        "{:?}",
+        &obs[..3]
+    );
+    // Joint positions are the standing key posture, velocities near zero after settling.
+    let standing = &e.robot().spec.posture("standing").unwrap().joints;
+    for (k, &q) in standing.iter().enumerate() {
+        assert!(
+            (obs[9 + k] as f64 - q).abs() < 0.08,
+            "joint {k}: {} vs {q}",
+            obs[9 + k]
+        );
+        assert!(
+            obs[21 + k].abs() < 0.5,
+            "joint velocity {k}: {}",
+            obs[21 + k]
+        );
+    }
+    // Feet below the base by about the standing height, front feet ahead, left feet to the left.
+    let foot = |k: usize| [obs[33 + 3 * k], obs[34 + 3 * k], obs[35 + 3 * k]];
+    let (fr, fl, rr) = (foot(0), foot(1), foot(2));
+    assert!(fr[2] < -0.2 && fr[2] > -0.3, "FR foot z {}", fr[2]);
+    assert!(
+        fr[0] > 0.1 && rr[0] < -0.1,
+        "front {} rear {}",
+        fr[0],
+        rr[0]
+    );
+    assert!(fl[1] > fr[1] + 0.2, "left {} right {}", fl[1], fr[1]);
+}
+
+#[test]
+fn reward_is_near_max_standing_and_low_supine() {
+    let mut obs = vec![0.0f32; 45];
+    let mut stand = env(InitMode::Posture("standing".into()));
+    stand.reset(0, &mut obs);
+    hold(&mut stand, 5, &mut obs);
+    let standing = stand.last_reward().total;
+    let mut sup = env(InitMode::Posture("supine".into()));
+    sup.reset(0, &mut obs);
+    hold(&mut sup, 5, &mut obs);
+    let supine = sup.last_reward().total;
+    assert!(
+        standing > 0.9,
+        "standing reward {standing}: {:?}",
+        stand.last_reward().terms
+    );
+    assert!(
+        supine < 0.45,
+        "supine reward {supine}: {:?}",
+        sup.last_reward().terms
+    );
+    // Named terms, each no larger than its weight.
+    let names: Vec<_> = stand.last_reward().terms.iter().map(|t| t.0).collect();
+    assert_eq!(
+        names,
+        [
+            "base_pose",
+            "base_height",
+            "base_velocity",
+            "joint_torque",
+            "joint_velocity",
+            "body_contact"
+        ]
+    );
+    let terms = sup.last_reward().terms.clone();
+    let get = |n: &str| terms.iter().find(|t| t.0 == n).unwrap().1;
+    assert_eq!(get("body_contact"), 0.0, "the trunk lies on the ground");
+    assert!(get("base_pose") < 0.01, "upside down");
+}
+
+#[test]
+fn success_at_standing_and_not_when_lying() {
+    let mut obs = vec![0.0f32; 45];
+    for name in [
+        "standing",
+        "sitting",
+        "prone",
+        "supine",
+        "left_side",
+        "right_side",
+    ] {
+        let mut e = env(InitMode::Posture(name.into()));
+        e.reset(0, &mut obs);
+        let s = hold(&mut e, 10, &mut obs);
+        assert_eq!(s.success, name == "standing", "{name}: {:?}", e.status());
+    }
+}
+
+#[test]
+fn standing_holds_its_height_within_2cm_for_5s() {
+    let mut e = env(InitMode::Posture("standing".into()));
+    let mut obs = vec![0.0f32; 45];
+    e.reset(0, &mut obs);
+    let nominal = e.robot().spec.base.nominal_height;
+    let mut a = vec![0.0; 12];
+    let standing = e.robot().spec.posture("standing").unwrap().joints.clone();
+    for (k, q) in standing.iter().enumerate() {
+        a[k] = e.target_to_action(k, *q) as f32;
+    }
+    assert_eq!(a.len(), e.hold_action().len());
+    for step in 0..(5 * 25) {
+        let s = e.step(&a, &mut obs);
+        let h = e.status().base_height;
+        assert!(
+            (h - nominal).abs() < 0.02,
+            "step {step}: height {h} vs nominal {nominal}"
+        );
+        assert!(s.success && !s.unstable);
+    }
+}
+
+#[test]
+fn every_key_posture_is_stationary() {
+    let mut obs = vec![0.0f32; 45];
+    for p in &a1().spec.postures {
+        let mut e = env(InitMode::Posture(p.name.clone()));
+        e.reset(0, &mut obs);
+        let start = e.world().base_position();
+        hold(&mut e, 25, &mut obs);
+        let end = e.world().base_position();
+        let moved = ((end[0] - start[0]).powi(2)
+            + (end[1] - start[1]).powi(2)
+            + (end[2] - start[2]).powi(2))
+        .sqrt();
+        let speed = e.world().max_speed();
+        assert!(moved < 0.02, "{}: base moved {moved} m in 1 s", p.name);
+        assert!(speed < 0.1, "{}: still moving at {speed}", p.name);
+    }
+}
+
+#[test]
+fn ksi_draws_every_posture_and_ablations_split_them() {
+    let mut obs = vec![0.0f32; 45];
+    let count = |mode: InitMode, n: u64| {
+        let mut e = env(mode);
+        let mut seen = std::collections::BTreeMap::<String, usize>::new();
+        for seed in 0..n {
+            e.reset(seed, &mut obs.clone());
+            *seen
+                .entry(e.start_posture().unwrap().to_string())
+                .or_default() += 1;
+        }
+        seen
+    };
+    let ksi = count(InitMode::Ksi, 120);
+    assert_eq!(ksi.len(), 6, "{ksi:?}");
+    assert!(
+        ksi.values().all(|&c| c >= 8),
+        "roughly uniform over 6: {ksi:?}"
+    );
+    let a = count(InitMode::KsiA, 30);
+    assert_eq!(
+        a.keys().cloned().collect::<Vec<_>>(),
+        ["sitting", "standing"]
+    );
+    let b = count(InitMode::KsiB, 60);
+    assert!(
+        !b.contains_key("standing") && !b.contains_key("sitting") && b.len() == 4,
+        "{b:?}"
+    );
+    let _ = &mut obs;
+}
+
+#[test]
+fn rsi_starts_are_random_free_of_self_collision_and_above_ground() {
+    let mut e = env(InitMode::Rsi);
+    let mut obs = vec![0.0f32; 45];
+    let (mut rolls, mut pitches) = (Vec::new(), Vec::new());
+    for seed in 0..200 {
+        e.reset(seed, &mut obs);
+        assert!(
+            !e.world_mut().self_collides(),
+            "seed {seed} starts in self-collision"
+        );
+        assert!(
+            e.world_mut().ground_clearance() > 0.05,
+            "seed {seed} starts touching the ground"
+        );
+        let (r, p) = e.world().base_roll_pitch();
+        rolls.push(r);
+        pitches.push(p);
+        // Yaw is zero: the base x axis has no world-y component beyond what roll/pitch give.
+        let m = e.world().base_xmat();
+        let yaw = m[3].atan2(m[0]);
+        assert!(
+            yaw.abs() < 1e-6 || (yaw.abs() - std::f64::consts::PI).abs() < 1e-6,
+            "yaw {yaw}"
+        );
+    }
+    let frac = |v: &[f64], f: &dyn Fn(f64) -> bool| {
+        v.iter().filter(|x| f(**x)).count() as f64 / v.len() as f64
+    };
+    // roll ~ U(-pi, pi): a quarter in each quadrant; pitch ~ U(-pi/2, pi/2).
+    assert!(frac(&rolls, &|r| r > std::f64::consts::FRAC_PI_2) > 0.15);
+    assert!(frac(&rolls, &|r| r < -std::f64::consts::FRAC_PI_2) > 0.15);
+    assert!(frac(&pitches, &|p| p > 0.7) > 0.2 && frac(&pitches, &|p| p < -0.7) > 0.2);
+    assert!(
+        pitches
+            .iter()
+            .all(|p| p.abs() <= std::f64::consts::FRAC_PI_2 + 1e-9)
+    );
+}
+
+fn random_rollout(seed: u64) -> (Vec<f32>, Box<[f64]>) {
+    use rand::{Rng, SeedableRng};
+    let mut e = env(InitMode::Ksi);
+    let mut obs = vec![0.0f32; 45];
+    e.reset(seed, &mut obs);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut trace = Vec::new();
+    for _ in 0..50 {
+        let a: Vec<f32> = (0..12).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let s = e.step(&a, &mut obs);
+        trace.push(s.reward);
+        trace.extend_from_slice(&obs);
+    }
+    (trace, e.world().integration_state())
+}
+
+#[test]
+fn same_seed_gives_bit_identical_rollout() {
+    let (a, sa) = random_rollout(7);
+    let (b, sb) = random_rollout(7);
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(
+        sa.iter()
+            .zip(sb.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    let (c, _) = random_rollout(8);
+    assert_ne!(a, c, "another seed gives another rollout");
+}
+
+#[test]
+fn instability_is_reported_and_never_reaches_the_observation() {
+    let mut e = env(InitMode::Ksi);
+    let mut obs = vec![0.0f32; 45];
+    e.reset(0, &mut obs);
+    let s = e.step(&[f32::NAN; 12], &mut obs);
+    assert!(s.unstable && s.done(), "{s:?}");
+    assert!(obs.iter().all(|o| *o == 0.0));
+    // The environment recovers on reset.
+    e.reset(1, &mut obs);
+    let s = e.step(&[0.0; 12], &mut obs);
+    assert!(!s.unstable && obs.iter().all(|o| o.is_finite()));
+}
+
+#[test]
+fn vectorised_envs_match_serial_envs() {
+    let n = 4;
+    let envs: Vec<_> = (0..n).map(|_| env(InitMode::Ksi)).collect();
+    let mut vec_env = VecEnv::new(envs, 100);
+    let mut serial: Vec<_> = (0..n).map(|_| env(InitMode::Ksi)).collect();
+    let mut sobs = vec![vec![0.0f32; 45]; n];
+    for (i, e) in serial.iter_mut().enumerate() {
+        e.reset(100 + i as u64, &mut sobs[i]);
+    }
+    assert_eq!(vec_env.observations(), sobs.concat().as_slice());
+    let actions: Vec<f32> = (0..n * 12)
+        .map(|k| ((k * 37 % 19) as f32 / 19.0) * 2.0 - 1.0)
+        .collect();
+    let mut next = vec![0.0f32; n * 45];
+    let mut out = vec![Default::default(); n];
+    for _ in 0..5 {
+        vec_env.step(&actions, &mut next, &mut out);
+        for (i, e) in serial.iter_mut().enumerate() {
+            let s = e.step(&actions[i * 12..(i + 1) * 12], &mut sobs[i]);
+            assert_eq!(s, out[i].step);
+        }
+        assert_eq!(next, sobs.concat());
+    }
+}
