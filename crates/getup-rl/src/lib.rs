@@ -2,7 +2,17 @@
 //! on small environments written here.
 
 pub mod env;
+pub mod learner;
+pub mod nets;
+pub mod normalizer;
+pub mod replay;
+pub mod sac;
+pub mod toy;
 pub mod vec_env;
 
 pub use env::{Env, Step};
+pub use learner::{CollectStats, Learner, LearnerConfig, evaluate};
+pub use normalizer::Normalizer;
+pub use replay::{Batch, Replay};
+pub use sac::{Entropy, Sac, SacConfig, UpdateStats};
 pub use vec_env::VecEnv;

@@ -1,0 +1,84 @@
+//! The networks of III.C: MLPs with two hidden ReLU layers of 256 (sizes from the config).
+
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+
+#[derive(Module, Debug)]
+pub struct Mlp {
+    layers: Vec<Linear>,
+}
+
+impl Mlp {
+    pub fn new(input: usize, hidden: &[usize], output: usize, device: &Device) -> Mlp {
+        let mut sizes = vec![input];
+        sizes.extend_from_slice(hidden);
+        sizes.push(output);
+        let layers = sizes
+            .windows(2)
+            .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+            .collect();
+        Mlp { layers }
+    }
+
+    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
+        let last = self.layers.len() - 1;
+        for (i, layer) in self.layers.iter().enumerate() {
+            x = layer.forward(x);
+            if i < last {
+                x = relu(x);
+            }
+        }
+        x
+    }
+}
+
+/// Gaussian policy head: outputs the mean and log-std of u; the action is tanh(u).
+#[derive(Module, Debug)]
+pub struct Actor {
+    net: Mlp,
+    act_dim: usize,
+}
+
+impl Actor {
+    pub fn new(obs_dim: usize, act_dim: usize, hidden: &[usize], device: &Device) -> Actor {
+        Actor {
+            net: Mlp::new(obs_dim, hidden, 2 * act_dim, device),
+            act_dim,
+        }
+    }
+
+    /// (mean, raw log-std), each `batch x act_dim`.
+    pub fn forward(&self, obs: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        let out = self.net.forward(obs);
+        let a = self.act_dim;
+        (out.clone().narrow(1, 0, a), out.narrow(1, a, a))
+    }
+}
+
+/// Twin Q critics Q1, Q2 on (observation, action).
+#[derive(Module, Debug)]
+pub struct Critic {
+    q1: Mlp,
+    q2: Mlp,
+}
+
+impl Critic {
+    pub fn new(obs_dim: usize, act_dim: usize, hidden: &[usize], device: &Device) -> Critic {
+        Critic {
+            q1: Mlp::new(obs_dim + act_dim, hidden, 1, device),
+            q2: Mlp::new(obs_dim + act_dim, hidden, 1, device),
+        }
+    }
+
+    pub fn forward(&self, obs: Tensor<2>, act: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        let x = Tensor::cat(vec![obs, act], 1);
+        (self.q1.forward(x.clone()), self.q2.forward(x))
+    }
+
+    /// Elementwise min of the twins (the clipped double-Q estimate).
+    pub fn min_q(&self, obs: Tensor<2>, act: Tensor<2>) -> Tensor<2> {
+        let (a, b) = self.forward(obs, act);
+        a.min_pair(b)
+    }
+}

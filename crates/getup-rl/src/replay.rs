@@ -1,0 +1,152 @@
+//! A fixed-capacity ring buffer of transitions, stored as flat f32 arrays.
+
+use rand::Rng;
+
+pub struct Replay {
+    capacity: usize,
+    obs_dim: usize,
+    act_dim: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    act: Vec<f32>,
+    reward: Vec<f32>,
+    next_obs: Vec<f32>,
+    /// 1 where the transition ended in a terminal state (no bootstrap).
+    terminal: Vec<f32>,
+    /// The measured configuration in action space (smoothing-loss target).
+    reference: Vec<f32>,
+}
+
+/// A sampled minibatch, row-major.
+#[derive(Debug, Clone, Default)]
+pub struct Batch {
+    pub size: usize,
+    pub obs: Vec<f32>,
+    pub act: Vec<f32>,
+    pub reward: Vec<f32>,
+    pub next_obs: Vec<f32>,
+    pub terminal: Vec<f32>,
+    pub reference: Vec<f32>,
+}
+
+impl Replay {
+    /// Allocates lazily: memory grows with the number of stored transitions up to `capacity`.
+    pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Replay {
+        Replay {
+            capacity,
+            obs_dim,
+            act_dim,
+            len: 0,
+            next: 0,
+            obs: Vec::new(),
+            act: Vec::new(),
+            reward: Vec::new(),
+            next_obs: Vec::new(),
+            terminal: Vec::new(),
+            reference: Vec::new(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Bytes a full buffer holds.
+    pub fn bytes_at_capacity(capacity: usize, obs_dim: usize, act_dim: usize) -> usize {
+        capacity * (2 * obs_dim + 2 * act_dim + 2) * std::mem::size_of::<f32>()
+    }
+
+    pub fn push(
+        &mut self,
+        obs: &[f32],
+        act: &[f32],
+        reward: f32,
+        next_obs: &[f32],
+        terminal: bool,
+        reference: &[f32],
+    ) {
+        let (d, a) = (self.obs_dim, self.act_dim);
+        if self.len < self.capacity {
+            self.obs.extend_from_slice(obs);
+            self.act.extend_from_slice(act);
+            self.reward.push(reward);
+            self.next_obs.extend_from_slice(next_obs);
+            self.terminal.push(terminal as u8 as f32);
+            self.reference.extend_from_slice(reference);
+            self.len += 1;
+        } else {
+            let i = self.next;
+            self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
+            self.act[i * a..(i + 1) * a].copy_from_slice(act);
+            self.reward[i] = reward;
+            self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
+            self.terminal[i] = terminal as u8 as f32;
+            self.reference[i * a..(i + 1) * a].copy_from_slice(reference);
+        }
+        self.next = (self.next + 1) % self.capacity;
+    }
+
+    /// Uniform sample with replacement into `batch` (reusing its allocations).
+    pub fn sample(&self, size: usize, rng: &mut impl Rng, batch: &mut Batch) {
+        let (d, a) = (self.obs_dim, self.act_dim);
+        batch.size = size;
+        for v in [
+            &mut batch.obs,
+            &mut batch.act,
+            &mut batch.reward,
+            &mut batch.next_obs,
+            &mut batch.terminal,
+            &mut batch.reference,
+        ] {
+            v.clear();
+        }
+        for _ in 0..size {
+            let i = rng.random_range(0..self.len);
+            batch.obs.extend_from_slice(&self.obs[i * d..(i + 1) * d]);
+            batch.act.extend_from_slice(&self.act[i * a..(i + 1) * a]);
+            batch.reward.push(self.reward[i]);
+            batch
+                .next_obs
+                .extend_from_slice(&self.next_obs[i * d..(i + 1) * d]);
+            batch.terminal.push(self.terminal[i]);
+            batch
+                .reference
+                .extend_from_slice(&self.reference[i * a..(i + 1) * a]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn ring_overwrites_oldest_and_samples_stored_rows() {
+        let mut r = Replay::new(3, 2, 1);
+        for k in 0..5 {
+            let f = k as f32;
+            r.push(&[f, f], &[f], f, &[f + 1.0, f + 1.0], k == 4, &[0.0]);
+        }
+        assert_eq!(r.len(), 3);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let mut b = Batch::default();
+        r.sample(64, &mut rng, &mut b);
+        for i in 0..64 {
+            let f = b.reward[i];
+            assert!((2.0..=4.0).contains(&f), "only the last three remain: {f}");
+            assert_eq!(b.obs[2 * i], f);
+            assert_eq!(b.next_obs[2 * i], f + 1.0);
+            assert_eq!(b.terminal[i], if f == 4.0 { 1.0 } else { 0.0 });
+        }
+    }
+}

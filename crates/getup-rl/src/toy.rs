@@ -1,0 +1,81 @@
+//! Small environments for testing the learner without a physics engine.
+
+use crate::env::{Env, Step};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A 2-D point mass that must reach the origin and stay: position and velocity observed,
+/// force in (-1, 1)^2 applied. Reward exp(-|p|^2 / 0.1) per step, 50 steps an episode.
+pub struct PointMass {
+    p: [f64; 2],
+    v: [f64; 2],
+    t: usize,
+}
+
+impl PointMass {
+    pub const HORIZON: usize = 50;
+
+    pub fn new() -> PointMass {
+        PointMass {
+            p: [0.0; 2],
+            v: [0.0; 2],
+            t: 0,
+        }
+    }
+
+    fn observe(&self, obs: &mut [f32]) {
+        obs.copy_from_slice(&[
+            self.p[0] as f32,
+            self.p[1] as f32,
+            self.v[0] as f32,
+            self.v[1] as f32,
+        ]);
+    }
+}
+
+impl Default for PointMass {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Env for PointMass {
+    fn obs_dim(&self) -> usize {
+        4
+    }
+
+    fn act_dim(&self) -> usize {
+        2
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        self.p = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
+        self.v = [0.0; 2];
+        self.t = 0;
+        self.observe(obs);
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Step {
+        let dt = 0.1;
+        for i in 0..2 {
+            self.v[i] = 0.9 * self.v[i] + dt * 2.0 * action[i].clamp(-1.0, 1.0) as f64;
+            self.p[i] += dt * self.v[i];
+        }
+        self.t += 1;
+        self.observe(obs);
+        let d2 = self.p[0] * self.p[0] + self.p[1] * self.p[1];
+        Step {
+            reward: (-d2 / 0.1).exp() as f32,
+            truncated: self.t >= Self::HORIZON,
+            success: d2 < 0.01,
+            ..Default::default()
+        }
+    }
+
+    /// Smoothing target: zero force.
+    fn action_reference(&self, out: &mut [f32]) -> bool {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        true
+    }
+}
