@@ -1,6 +1,9 @@
 //! The off-policy loop: many environments collect transitions into the replay buffer while SAC
 //! updates at a set update-to-data ratio. Generic over any [`Env`].
 
+use crate::checkpoint::{
+    CheckpointError, PolicyMeta, TrainerState, load_checkpoint, save_checkpoint,
+};
 use crate::env::Env;
 use crate::normalizer::Normalizer;
 use crate::replay::{Batch, Replay};
@@ -9,6 +12,7 @@ use crate::vec_env::{VecEnv, VecStep};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -82,6 +86,58 @@ impl<E: Env> Learner<E> {
 
     pub fn envs(&self) -> &VecEnv<E> {
         &self.envs
+    }
+
+    pub fn envs_mut(&mut self) -> &mut VecEnv<E> {
+        &mut self.envs
+    }
+
+    pub fn policy_meta(&self, task: serde_json::Value) -> PolicyMeta {
+        PolicyMeta {
+            getup_version: env!("CARGO_PKG_VERSION").to_string(),
+            obs_dim: self.sac.obs_dim,
+            act_dim: self.sac.act_dim,
+            sac: self.sac.cfg.clone(),
+            normalizer: self.normalizer.clone(),
+            task,
+        }
+    }
+
+    /// Saves a resumable checkpoint; `extra` carries the caller's counters.
+    pub fn save(
+        &self,
+        dir: &Path,
+        task: serde_json::Value,
+        extra: serde_json::Value,
+    ) -> Result<(), CheckpointError> {
+        let state = TrainerState {
+            sac_state: self.sac.state(),
+            transitions: self.transitions,
+            learner_rng: self.rng.clone(),
+            update_credit: self.update_credit,
+            extra,
+        };
+        save_checkpoint(
+            dir,
+            &self.sac,
+            &self.policy_meta(task),
+            &state,
+            &self.replay,
+        )
+    }
+
+    /// Restores a checkpoint written by [`Learner::save`]; returns the task header and the
+    /// caller's counters. Environments start fresh episodes.
+    pub fn resume(
+        &mut self,
+        dir: &Path,
+    ) -> Result<(serde_json::Value, serde_json::Value), CheckpointError> {
+        let (meta, state) = load_checkpoint(dir, &mut self.sac, &mut self.replay)?;
+        self.normalizer = meta.normalizer;
+        self.transitions = state.transitions;
+        self.rng = state.learner_rng;
+        self.update_credit = state.update_credit;
+        Ok((meta.task, state.extra))
     }
 
     /// Collects at least `transitions` transitions (whole batches of all environments),

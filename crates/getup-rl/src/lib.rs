@@ -1,6 +1,7 @@
 //! Soft Actor-Critic for getup, generic over [`Env`]: it never names MuJoCo, so it is tested
 //! on small environments written here.
 
+pub mod checkpoint;
 pub mod env;
 pub mod learner;
 pub mod nets;
@@ -10,6 +11,7 @@ pub mod sac;
 pub mod toy;
 pub mod vec_env;
 
+pub use checkpoint::{CheckpointError, Policy, PolicyMeta};
 pub use env::{Env, Step};
 pub use learner::{CollectStats, Learner, LearnerConfig, evaluate};
 pub use normalizer::Normalizer;

@@ -95,6 +95,74 @@ impl Replay {
         self.next = (self.next + 1) % self.capacity;
     }
 
+    /// Writes the stored transitions (oldest layout kept) as little-endian f32 after a header.
+    pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
+        use std::io::Write;
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+        for v in [
+            self.capacity,
+            self.obs_dim,
+            self.act_dim,
+            self.len,
+            self.next,
+        ] {
+            f.write_all(&(v as u64).to_le_bytes())?;
+        }
+        for arr in [
+            &self.obs,
+            &self.act,
+            &self.reward,
+            &self.next_obs,
+            &self.terminal,
+            &self.reference,
+        ] {
+            for x in arr.iter() {
+                f.write_all(&x.to_le_bytes())?;
+            }
+        }
+        f.flush()
+    }
+
+    /// Reads a buffer written by [`Replay::save`]; its dimensions must match this one's.
+    pub fn load(&mut self, path: &std::path::Path) -> std::io::Result<()> {
+        use std::io::Read;
+        let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidData, m);
+        let mut f = std::io::BufReader::new(std::fs::File::open(path)?);
+        let mut word = [0u8; 8];
+        let mut header = [0usize; 5];
+        for h in header.iter_mut() {
+            f.read_exact(&mut word)?;
+            *h = u64::from_le_bytes(word) as usize;
+        }
+        let [capacity, obs_dim, act_dim, len, next] = header;
+        if (capacity, obs_dim, act_dim) != (self.capacity, self.obs_dim, self.act_dim)
+            || len > capacity
+            || next >= capacity.max(1)
+        {
+            return Err(bad(format!(
+                "replay buffer is {capacity} x ({obs_dim}, {act_dim}), expected {} x ({}, {})",
+                self.capacity, self.obs_dim, self.act_dim
+            )));
+        }
+        let mut read = |n: usize| -> std::io::Result<Vec<f32>> {
+            let mut bytes = vec![0u8; n * 4];
+            f.read_exact(&mut bytes)?;
+            Ok(bytes
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect())
+        };
+        self.obs = read(len * obs_dim)?;
+        self.act = read(len * act_dim)?;
+        self.reward = read(len)?;
+        self.next_obs = read(len * obs_dim)?;
+        self.terminal = read(len)?;
+        self.reference = read(len * act_dim)?;
+        self.len = len;
+        self.next = next;
+        Ok(())
+    }
+
     /// Uniform sample with replacement into `batch` (reusing its allocations).
     pub fn sample(&self, size: usize, rng: &mut impl Rng, batch: &mut Batch) {
         let (d, a) = (self.obs_dim, self.act_dim);
@@ -129,6 +197,25 @@ impl Replay {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn save_and_load_round_trip() {
+        let mut r = Replay::new(4, 2, 1);
+        for k in 0..6 {
+            let f = k as f32 * 0.5;
+            r.push(&[f, -f], &[f], f, &[f, f], k % 2 == 0, &[f]);
+        }
+        let path = std::env::temp_dir().join(format!("getup-replay-{}.bin", std::process::id()));
+        r.save(&path).unwrap();
+        let mut back = Replay::new(4, 2, 1);
+        back.load(&path).unwrap();
+        assert_eq!((back.len, back.next), (r.len, r.next));
+        assert_eq!(back.obs, r.obs);
+        assert_eq!(back.reference, r.reference);
+        let mut wrong = Replay::new(4, 3, 1);
+        assert!(wrong.load(&path).is_err());
+        std::fs::remove_file(path).ok();
+    }
 
     #[test]
     fn ring_overwrites_oldest_and_samples_stored_rows() {

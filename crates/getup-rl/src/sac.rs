@@ -116,6 +116,15 @@ pub fn tanh_gaussian_sample(
     (u.tanh(), logp)
 }
 
+/// The parts of [`Sac`] that are not tensors, for checkpoints.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SacState {
+    log_alpha: f64,
+    alpha_opt: ScalarAdam,
+    rng: ChaCha8Rng,
+    updates: u64,
+}
+
 /// Adam on one scalar (the log-temperature).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 struct ScalarAdam {
@@ -268,6 +277,46 @@ impl Sac {
 
     pub fn alpha(&self) -> f64 {
         self.log_alpha.exp()
+    }
+
+    pub fn state(&self) -> SacState {
+        SacState {
+            log_alpha: self.log_alpha,
+            alpha_opt: self.alpha_opt.clone(),
+            rng: self.rng.clone(),
+            updates: self.updates,
+        }
+    }
+
+    pub fn restore_state(&mut self, s: &SacState) {
+        self.log_alpha = s.log_alpha;
+        self.alpha_opt = s.alpha_opt.clone();
+        self.rng = s.rng.clone();
+        self.updates = s.updates;
+    }
+
+    /// Adam moments of actor and critics (resuming keeps them).
+    pub fn save_optimizers(&self, dir: &std::path::Path) -> Result<(), String> {
+        self.actor_opt
+            .save(dir.join("actor_optim.bpk"))
+            .map_err(|e| format!("{e:?}"))?;
+        self.critic_opt
+            .save(dir.join("critic_optim.bpk"))
+            .map_err(|e| format!("{e:?}"))
+    }
+
+    pub fn load_optimizers(&mut self, dir: &std::path::Path) -> Result<(), String> {
+        self.actor_opt = self
+            .actor_opt
+            .clone()
+            .load(dir.join("actor_optim.bpk"))
+            .map_err(|e| format!("actor optimiser: {e:?}"))?;
+        self.critic_opt = self
+            .critic_opt
+            .clone()
+            .load(dir.join("critic_optim.bpk"))
+            .map_err(|e| format!("critic optimiser: {e:?}"))?;
+        Ok(())
     }
 
     fn tensor(&self, data: &[f32], rows: usize, cols: usize, device: &Device) -> Tensor<2> {

@@ -81,7 +81,6 @@ pub struct FallRecovery {
     /// Policy targets (rad) before and after the action filter.
     commanded: Vec<f64>,
     targets: Vec<f64>,
-    scratch_q: Vec<f64>,
     steps: usize,
     last_reward: RewardTerms,
     /// Name of the key posture the episode started from (None for RSI).
@@ -112,7 +111,6 @@ impl FallRecovery {
             filtered: vec![0.0; layout.len],
             commanded: vec![0.0; n],
             targets: vec![0.0; n],
-            scratch_q: vec![0.0; n],
             steps: 0,
             last_reward: RewardTerms::default(),
             start_posture: None,

@@ -1,0 +1,274 @@
+//! `getup train`: SAC on the fall-recovery task with a deterministic test rollout after every
+//! training episode, a learning curve (CSV + PNG), and resumable atomic checkpoints.
+
+use crate::load_robot;
+use crate::plot::{Series, line_chart};
+use anyhow::{Context, Result, bail};
+use getup_rl::checkpoint::{save_policy, write_atomically};
+use getup_rl::{Env, Learner, LearnerConfig, SacConfig, evaluate};
+use getup_task::{FallRecovery, InitMode, TaskConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::style::RGBColor;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Everything a training run depends on; written to `<out>/config.toml`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub robot: String,
+    pub init: InitMode,
+    pub seed: u64,
+    /// Transitions collected per training episode (Table II's "data samples per episode").
+    pub samples_per_episode: usize,
+    /// Save a resumable checkpoint every this many episodes.
+    pub checkpoint_every: usize,
+    pub task: TaskConfig,
+    pub learner: LearnerConfig,
+    pub sac: SacConfig,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub enum Budget {
+    Episodes(usize),
+    Minutes(f64),
+}
+
+/// One row of the learning curve.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CurveRow {
+    pub episode: usize,
+    pub transitions: u64,
+    pub updates: u64,
+    pub wall_seconds: f64,
+    pub train_return: f64,
+    pub train_success: f64,
+    pub test_return: f64,
+    pub test_success: bool,
+    pub alpha: f64,
+    pub critic_loss: f64,
+    pub entropy: f64,
+}
+
+pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
+    serde_json::json!({ "robot": cfg.robot, "init": cfg.init.to_string(), "task": cfg.task })
+}
+
+fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Result<FallRecovery> {
+    FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()).map_err(anyhow::Error::msg)
+}
+
+fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    r.deserialize()
+        .collect::<Result<Vec<CurveRow>, _>>()
+        .with_context(|| format!("parsing {}", path.display()))
+}
+
+fn write_curve(path: &Path, rows: &[CurveRow]) -> Result<()> {
+    let tmp = path.with_extension("csv.tmp");
+    let mut w = csv::Writer::from_path(&tmp)?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+pub fn plot_curve(path: &Path, robot: &str, rows: &[CurveRow]) -> Result<()> {
+    let test: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.episode as f64, r.test_return))
+        .collect();
+    let train: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.episode as f64, r.train_return))
+        .collect();
+    line_chart(
+        path,
+        &format!("{robot}: sum of rewards per episode"),
+        "training episode",
+        "return (10 s episode)",
+        &[
+            Series {
+                name: "deterministic test rollout",
+                points: test,
+                color: RGBColor(200, 40, 40),
+            },
+            Series {
+                name: "training episodes (mean)",
+                points: train,
+                color: RGBColor(40, 90, 200),
+            },
+        ],
+    )
+}
+
+pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Result<()> {
+    let robot = load_robot(&cfg.robot)?;
+    let ckpt = out.join("checkpoint");
+    let config_path = out.join("config.toml");
+    let curve_path = out.join("curve.csv");
+    let cfg = if resume {
+        if !ckpt.is_dir() {
+            bail!("{}: no checkpoint to resume from", ckpt.display());
+        }
+        let text = std::fs::read_to_string(&config_path)
+            .with_context(|| format!("reading {}", config_path.display()))?;
+        toml::from_str::<TrainConfig>(&text)
+            .with_context(|| format!("parsing {}", config_path.display()))?
+    } else {
+        if ckpt.exists() || curve_path.exists() {
+            bail!(
+                "{} already holds a run: pass --resume to continue it, or choose another --out",
+                out.display()
+            );
+        }
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        std::fs::write(&config_path, toml::to_string_pretty(&cfg)?)
+            .with_context(|| format!("writing {}", config_path.display()))?;
+        cfg
+    };
+    let envs = (0..cfg.learner.num_envs)
+        .map(|_| make_env(&cfg, &robot))
+        .collect::<Result<Vec<_>>>()?;
+    let mut learner = Learner::new(cfg.learner.clone(), cfg.sac.clone(), envs);
+    let mut test_env = make_env(&cfg, &robot)?;
+    let test_posture = robot.spec.initial_states.test_posture.clone();
+    let header = task_header(&cfg);
+
+    let mut rows = Vec::new();
+    let mut wall_offset = 0.0;
+    if resume {
+        let (task, extra) = learner.resume(&ckpt).map_err(anyhow::Error::msg)?;
+        if task != header {
+            bail!(
+                "{}: checkpoint was made for another robot or task: {task}",
+                ckpt.display()
+            );
+        }
+        wall_offset = extra["wall_seconds"].as_f64().unwrap_or(0.0);
+        let saved_episodes = extra["episode"].as_u64().unwrap_or(0) as usize;
+        rows = read_curve(&curve_path)?;
+        rows.truncate(saved_episodes);
+        eprintln!(
+            "resumed {} at episode {saved_episodes}, {} transitions",
+            out.display(),
+            learner.transitions
+        );
+    }
+
+    let target_episodes = match budget {
+        Budget::Episodes(n) => Some(n),
+        Budget::Minutes(_) => None,
+    };
+    let bar = match target_episodes {
+        Some(n) => ProgressBar::new(n as u64),
+        None => ProgressBar::new_spinner(),
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] ep {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_position(rows.len() as u64);
+    let start = Instant::now();
+    let elapsed = |s: &Instant| wall_offset + s.elapsed().as_secs_f64();
+    let mut best = f64::NEG_INFINITY;
+    loop {
+        let done = match budget {
+            Budget::Episodes(n) => rows.len() >= n,
+            Budget::Minutes(m) => start.elapsed().as_secs_f64() >= m * 60.0,
+        };
+        if done {
+            break;
+        }
+        let stats = learner.run(cfg.samples_per_episode);
+        let (test_return, test_success, _) = evaluate(
+            &mut test_env,
+            &mut learner.sac,
+            &learner.normalizer,
+            |e: &mut FallRecovery, o: &mut [f32]| {
+                e.reset_to_posture(&test_posture, o)
+                    .expect("test posture exists")
+            },
+        );
+        let n = stats.episode_returns.len().max(1) as f64;
+        let u = stats.last_update.unwrap_or_default();
+        let row = CurveRow {
+            episode: rows.len() + 1,
+            transitions: learner.transitions,
+            updates: learner.sac.updates,
+            wall_seconds: elapsed(&start),
+            train_return: stats.episode_returns.iter().sum::<f64>() / n,
+            train_success: stats.episode_successes.iter().filter(|s| **s).count() as f64 / n,
+            test_return,
+            test_success,
+            alpha: learner.sac.alpha(),
+            critic_loss: u.critic_loss,
+            entropy: u.entropy,
+        };
+        bar.set_message(format!(
+            "samples {} test {:.1}{} train {:.1} ({:.0}% ok) alpha {:.3}",
+            row.transitions,
+            row.test_return,
+            if row.test_success { " STANDS" } else { "" },
+            row.train_return,
+            100.0 * row.train_success,
+            row.alpha
+        ));
+        rows.push(row);
+        bar.set_position(rows.len() as u64);
+        write_curve(&curve_path, &rows)?;
+        plot_curve(&out.join("curve.png"), &cfg.robot, &rows)?;
+        let meta = learner.policy_meta(header.clone());
+        write_atomically(&out.join("policy"), |d| save_policy(d, &learner.sac, &meta))
+            .map_err(anyhow::Error::msg)?;
+        if test_return > best {
+            best = test_return;
+            write_atomically(&out.join("best"), |d| save_policy(d, &learner.sac, &meta))
+                .map_err(anyhow::Error::msg)?;
+        }
+        if rows.len() % cfg.checkpoint_every == 0 {
+            save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
+        }
+    }
+    save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
+    bar.finish();
+    let first_stand = rows.iter().find(|r| r.test_success);
+    println!(
+        "{}: {} episodes, {} transitions, {:.1} min; {}",
+        out.display(),
+        rows.len(),
+        learner.transitions,
+        elapsed(&start) / 60.0,
+        match first_stand {
+            Some(r) => format!(
+                "first successful test rollout at episode {} ({:.1} min)",
+                r.episode,
+                r.wall_seconds / 60.0
+            ),
+            None => "no successful test rollout yet".into(),
+        }
+    );
+    Ok(())
+}
+
+fn save_checkpoint<E: Env>(
+    learner: &mut Learner<E>,
+    dir: &PathBuf,
+    header: &serde_json::Value,
+    episode: usize,
+    wall: f64,
+) -> Result<()> {
+    learner
+        .save(
+            dir,
+            header.clone(),
+            serde_json::json!({ "episode": episode, "wall_seconds": wall }),
+        )
+        .map_err(anyhow::Error::msg)
+}

@@ -1,0 +1,116 @@
+//! The `getup` binary end to end: listing robots, clear errors, a tiny training run that resumes.
+
+use std::process::Command;
+
+fn getup(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_getup"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("getup runs")
+}
+
+#[test]
+fn robots_lists_a1_with_dof_mass_and_observation_size() {
+    let out = getup(&["robots"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let a1 = text
+        .lines()
+        .find(|l| l.starts_with("a1 "))
+        .expect("a1 listed");
+    let cols: Vec<&str> = a1.split_whitespace().collect();
+    assert_eq!(cols[1], "12");
+    assert_eq!(cols[3], "45");
+    let mass: f64 = cols[2].parse().unwrap();
+    assert!((mass - 12.78).abs() < 0.1, "{mass}");
+}
+
+#[test]
+fn unknown_robot_and_posture_give_clear_errors() {
+    let out = getup(&["rollout", "--robot", "nosuchbot"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nosuchbot") && err.contains("a1"), "{err}");
+    let out = getup(&["rollout", "--robot", "a1", "--init", "posture:handstand"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("handstand") && err.contains("supine"),
+        "{err}"
+    );
+}
+
+#[test]
+fn tiny_training_run_writes_its_evidence_and_resumes() {
+    let dir = std::env::temp_dir().join(format!("getup-cli-train-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let d = dir.to_str().unwrap();
+    let cfg = dir.with_extension("toml");
+    // A run small enough for a test: few envs, short episodes of samples, tiny networks.
+    std::fs::write(
+        &cfg,
+        r#"robot = "a1"
+init = "ksi"
+seed = 0
+samples_per_episode = 200
+checkpoint_every = 1
+[task]
+[learner]
+num_envs = 2
+warmup_steps = 200
+updates_per_step = 0.05
+seed = 0
+[sac]
+hidden = [32, 32]
+batch_size = 32
+replay_capacity = 5000
+"#,
+    )
+    .unwrap();
+    let out = getup(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        d,
+        "--episodes",
+        "2",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "config.toml",
+        "curve.csv",
+        "curve.png",
+        "policy/actor.safetensors",
+        "policy/policy.json",
+        "checkpoint/replay.bin",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    // Starting again without --resume refuses to overwrite.
+    let again = getup(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        d,
+        "--episodes",
+        "2",
+    ]);
+    assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    // Resume continues to episode 3.
+    let res = getup(&["train", "--out", d, "--episodes", "3", "--resume"]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    assert_eq!(curve.lines().count(), 4, "header + 3 episodes:\n{curve}");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(&cfg).ok();
+}

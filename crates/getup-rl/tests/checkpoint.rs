@@ -1,0 +1,89 @@
+//! Checkpoints: a resumed learner is the saved one; bad files give clear errors.
+
+use getup_rl::toy::PointMass;
+use getup_rl::{CheckpointError, Learner, LearnerConfig, Policy, SacConfig};
+
+fn learner(seed: u64) -> Learner<PointMass> {
+    let cfg = LearnerConfig {
+        num_envs: 2,
+        warmup_steps: 100,
+        updates_per_step: 0.5,
+        seed,
+    };
+    let sac = SacConfig {
+        hidden: vec![16, 16],
+        batch_size: 32,
+        replay_capacity: 10_000,
+        ..Default::default()
+    };
+    Learner::new(cfg, sac, vec![PointMass::new(), PointMass::new()])
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("getup-ckpt-{}-{name}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+#[test]
+fn resume_restores_networks_buffer_and_counters() {
+    let mut a = learner(1);
+    a.run(400);
+    let dir = tmp("resume");
+    a.save(
+        &dir,
+        serde_json::json!({"robot": "point"}),
+        serde_json::json!({"episode": 7}),
+    )
+    .unwrap();
+    let mut b = learner(2);
+    let (task, extra) = b.resume(&dir).unwrap();
+    assert_eq!(task["robot"], "point");
+    assert_eq!(extra["episode"], 7);
+    assert_eq!(b.transitions, a.transitions);
+    assert_eq!(b.replay.len(), a.replay.len());
+    assert_eq!(b.normalizer, a.normalizer);
+    assert_eq!(b.sac.alpha(), a.sac.alpha());
+    let obs = [0.3f32, -0.2, 0.1, 0.0];
+    assert_eq!(a.sac.act(&obs, 1, true), b.sac.act(&obs, 1, true));
+    // The next update on the same batch is identical: optimiser moments, temperature and the
+    // noise generator came back too. (Environments restart episodes, so new data would differ.)
+    let mut batch = getup_rl::Batch::default();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    a.replay.sample(32, &mut rng, &mut batch);
+    let (ua, ub) = (a.sac.update(&batch), b.sac.update(&batch));
+    assert_eq!(
+        (ua.critic_loss, ua.actor_loss),
+        (ub.critic_loss, ub.actor_loss)
+    );
+    // The policy alone loads for inference.
+    let mut p = Policy::load(&dir, Some((4, 2))).unwrap();
+    assert_eq!(p.act(&obs).len(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn mismatched_and_corrupt_checkpoints_are_refused() {
+    let mut a = learner(1);
+    a.run(200);
+    let dir = tmp("bad");
+    a.save(&dir, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    match Policy::load(&dir, Some((45, 12))) {
+        Err(CheckpointError::Mismatch { message, .. }) => {
+            assert!(message.contains("45"), "{message}")
+        }
+        other => panic!("expected a mismatch, got {:?}", other.err()),
+    }
+    std::fs::write(dir.join("actor.safetensors"), b"not a tensor file").unwrap();
+    match Policy::load(&dir, Some((4, 2))) {
+        Err(CheckpointError::Corrupt { path, .. }) => assert!(path.ends_with("actor.safetensors")),
+        other => panic!("expected corrupt, got {:?}", other.err()),
+    }
+    std::fs::write(dir.join("policy.json"), b"{").unwrap();
+    assert!(matches!(
+        Policy::load(&dir, None),
+        Err(CheckpointError::Corrupt { .. })
+    ));
+    std::fs::remove_dir_all(&dir).ok();
+}
