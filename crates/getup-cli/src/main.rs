@@ -8,7 +8,10 @@ use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod eval;
 mod plot;
+#[cfg(feature = "render")]
+mod render;
 mod train;
 
 #[derive(Parser)]
@@ -41,6 +44,57 @@ enum Command {
     },
     /// Train a fall-recovery policy with SAC.
     Train(TrainArgs),
+    /// Render a rollout to a GIF or MP4 (and a strip of snapshots as PNG).
+    #[cfg(feature = "render")]
+    Render {
+        /// Policy folder; without it the start posture is held still (needs --robot).
+        #[arg(long)]
+        policy: Option<PathBuf>,
+        #[arg(long)]
+        robot: Option<String>,
+        /// Start: posture:<name>, ksi, rsi (a random fall, settled), ...
+        #[arg(long, default_value = "posture:supine")]
+        init: InitMode,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        #[arg(long, default_value_t = 12.5)]
+        fps: f64,
+        #[arg(long, default_value_t = 480)]
+        width: usize,
+        #[arg(long, default_value_t = 360)]
+        height: usize,
+        /// Output video: .gif, or .mp4 (needs ffmpeg).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write this many snapshots side by side into a PNG.
+        #[arg(long)]
+        strip: Option<PathBuf>,
+        #[arg(long, default_value_t = 6)]
+        strip_frames: usize,
+        /// Ground friction for every contact.
+        #[arg(long)]
+        friction: Option<f64>,
+    },
+    /// Success rate of policies over seeded fallen starts never used in training (IV.E).
+    Eval {
+        /// Policy folders (a run's `policy/` or `best/`); give several for several seeds.
+        #[arg(long, required = true, num_args = 1..)]
+        policy: Vec<PathBuf>,
+        /// Runs per policy, each from a different start (the same starts for every policy).
+        #[arg(long, default_value_t = 10)]
+        runs: usize,
+        /// rsi (random fallen starts, settled 2 s before the episode), ksi or posture:<name>
+        #[arg(long, default_value = "rsi")]
+        init: InitMode,
+        /// Ground friction coefficient for every contact (training uses 1.0).
+        #[arg(long)]
+        friction: Option<f64>,
+        /// Write per-run results and the summary as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -131,6 +185,86 @@ fn main() -> Result<()> {
             seed,
             episodes,
         } => rollout(&robot, init, seed, episodes),
+        #[cfg(feature = "render")]
+        Command::Render {
+            policy,
+            robot,
+            init,
+            seed,
+            seconds,
+            fps,
+            width,
+            height,
+            out,
+            strip,
+            strip_frames,
+            friction,
+        } => {
+            let args = render::RenderArgs {
+                policy,
+                robot,
+                init,
+                seed,
+                seconds,
+                fps,
+                width,
+                height,
+                out,
+                strip,
+                strip_frames,
+                friction,
+            };
+            let n = render::render(&args)?;
+            println!(
+                "wrote {} ({n} frames){}",
+                args.out.display(),
+                args.strip
+                    .as_ref()
+                    .map_or(String::new(), |s| format!(" and {}", s.display()))
+            );
+            Ok(())
+        }
+        Command::Eval {
+            policy,
+            runs,
+            init,
+            friction,
+            json,
+        } => {
+            let setup = eval::EvalSetup {
+                init,
+                task: eval::fallen_task(),
+                friction,
+            };
+            let summary = eval::evaluate_policies(&policy, runs, &setup)?;
+            for r in &summary.results {
+                println!(
+                    "{:<40} start {:>10} {:<12} {} first success {}",
+                    r.policy,
+                    r.start_seed,
+                    r.start,
+                    if r.success { "STANDS " } else { "fails  " },
+                    r.first_success_s
+                        .map_or("-".into(), |t| format!("{t:.2} s"))
+                );
+            }
+            println!(
+                "{}: success rate {}/{} = {:.1} % ({} starts); mean time to first success {}",
+                summary.robot,
+                summary.successes,
+                summary.runs,
+                100.0 * summary.success_rate,
+                summary.init,
+                summary
+                    .mean_first_success_s
+                    .map_or("-".into(), |t| format!("{t:.2} s"))
+            );
+            if let Some(path) = json {
+                std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            Ok(())
+        }
         Command::Train(args) => {
             let cfg = train_config(&args)?;
             let budget = match (args.episodes, args.minutes) {

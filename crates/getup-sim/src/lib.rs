@@ -3,6 +3,8 @@
 
 pub mod error;
 pub mod math;
+#[cfg(feature = "renderer")]
+pub mod render;
 pub mod robot;
 pub mod spec;
 pub mod world;

@@ -3,6 +3,7 @@
 use crate::error::{Result, SimError};
 use crate::spec::RobotSpec;
 use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_editing::MjtBuiltin;
 use std::path::{Path, PathBuf};
 
 /// Where a joint of the spec lives in MuJoCo's arrays.
@@ -261,12 +262,37 @@ fn compile_scene(model_path: &Path) -> Result<MjModel> {
         message,
     };
     let mut spec = MjSpec::from_xml(model_path).map_err(|e| model_err(e.to_string()))?;
+    // Off-screen frames up to 1280x720 for `getup render`.
+    spec.visual_mut().global.offwidth = 1280;
+    spec.visual_mut().global.offheight = 720;
+    spec.add_texture()
+        .with_name("getup_grid")
+        .with_type(MjtTexture::mjTEXTURE_2D)
+        .with_builtin(MjtBuiltin::mjBUILTIN_CHECKER)
+        .with_rgb1([0.82, 0.82, 0.78])
+        .with_rgb2([0.68, 0.68, 0.64])
+        .with_width(300)
+        .with_height(300);
+    spec.add_texture()
+        .with_name("getup_sky")
+        .with_type(MjtTexture::mjTEXTURE_SKYBOX)
+        .with_builtin(MjtBuiltin::mjBUILTIN_GRADIENT)
+        .with_rgb1([0.55, 0.7, 0.9])
+        .with_rgb2([1.0, 1.0, 1.0])
+        .with_width(64)
+        .with_height(384);
+    let floor_material = spec
+        .add_material()
+        .with_name("getup_floor")
+        .with_texrepeat([4.0, 4.0])
+        .with_texuniform(true);
+    floor_material.set_texture(MjtTextureRoleBase::mjTEXROLE_RGB, "getup_grid");
     let world = spec.world_body_mut();
     world
         .add_geom()
         .with_type(MjtGeomBase::mjGEOM_PLANE)
         .with_size([0.0, 0.0, 0.05])
-        .with_rgba([0.85, 0.85, 0.8, 1.0])
+        .with_material("getup_floor")
         // Stiff ground: solref 0.005 keeps penetration ~2 mm where MuJoCo's 0.02 lets bodies sink cm.
         .with_solref([0.005, 1.0])
         .with_friction([1.0, 0.005, 0.0001])

@@ -54,6 +54,11 @@ impl World {
         &self.data
     }
 
+    /// Mutable MuJoCo data, for the renderer's scene update.
+    pub fn data_mut(&mut self) -> &mut MjData<Box<MjModel>> {
+        &mut self.data
+    }
+
     /// Puts the robot at a pose with zero velocity (and computes kinematics).
     pub fn set_pose(&mut self, base_pos: Vec3, base_quat: Quat, joints: &[f64]) {
         self.data.reset();

@@ -147,3 +147,33 @@ fn friction_is_set_on_every_contact() {
     }
     assert!(n >= 4, "all four feet touch");
 }
+
+#[cfg(feature = "renderer")]
+#[test]
+fn rendered_standing_robot_differs_from_the_empty_scene() {
+    use getup_sim::render::Camera;
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    let q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    w.lift_to_clearance(0.0);
+    let mut cam = Camera::new(&w, 160, 120, 1.2).unwrap();
+    let with_robot = cam.render(&mut w).unwrap();
+    // Same camera target, robot moved far away below the floor's view: the empty scene.
+    let mut cam2 = Camera::new(&w, 160, 120, 1.2).unwrap();
+    let mut fixed = cam2.render(&mut w).unwrap();
+    assert_eq!(fixed.rgb, with_robot.rgb, "rendering is repeatable");
+    w.set_pose([50.0, 50.0, -5.0], [1.0, 0.0, 0.0, 0.0], &q);
+    let mut cam3 = Camera::new(&w, 160, 120, 1.2).unwrap();
+    cam3.look_at([0.0, 0.0, 0.29]);
+    fixed = cam3.render(&mut w).unwrap();
+    let differing = with_robot
+        .rgb
+        .chunks(3)
+        .zip(fixed.rgb.chunks(3))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(differing > 160 * 120 / 20, "only {differing} pixels differ");
+    let distinct: std::collections::BTreeSet<&[u8]> = with_robot.rgb.chunks(3).collect();
+    assert!(distinct.len() > 20, "frame is not blank");
+}

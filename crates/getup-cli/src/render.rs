@@ -1,0 +1,215 @@
+//! `getup render`: a rollout rendered off-screen to a GIF (always) or MP4 (through ffmpeg when
+//! installed), plus an optional strip of snapshots as one PNG (like Fig. 6 A1 / 7 A1).
+
+use crate::load_robot;
+use anyhow::{Context, Result, bail};
+use getup_rl::{Env, Policy};
+use getup_sim::render::{Camera, Frame};
+use getup_task::{FallRecovery, InitMode, TaskConfig};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub struct RenderArgs {
+    pub policy: Option<PathBuf>,
+    pub robot: Option<String>,
+    pub init: InitMode,
+    pub seed: u64,
+    pub seconds: f64,
+    pub fps: f64,
+    pub width: usize,
+    pub height: usize,
+    pub out: PathBuf,
+    pub strip: Option<PathBuf>,
+    pub strip_frames: usize,
+    pub friction: Option<f64>,
+}
+
+/// Renders the episode; returns the number of video frames written.
+pub fn render(args: &RenderArgs) -> Result<usize> {
+    let ext = args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if ext != "gif" && ext != "mp4" {
+        bail!("{}: output must end in .gif or .mp4", args.out.display());
+    }
+    if ext == "mp4" && which("ffmpeg").is_none() {
+        bail!(
+            "{}: MP4 needs ffmpeg on PATH (e.g. apt-get install ffmpeg); .gif works without it",
+            args.out.display()
+        );
+    }
+    let robot_name = match (&args.policy, &args.robot) {
+        (Some(p), r) => {
+            let from_policy = crate::eval::policy_robot(p)?;
+            if let Some(r) = r {
+                if *r != from_policy {
+                    bail!(
+                        "{}: policy is for robot `{from_policy}`, not `{r}`",
+                        p.display()
+                    );
+                }
+            }
+            from_policy
+        }
+        (None, Some(r)) => r.clone(),
+        (None, None) => bail!("give --policy (or --robot to render the start posture held still)"),
+    };
+    let robot = load_robot(&robot_name)?;
+    let task = if args.init == InitMode::Rsi {
+        crate::eval::fallen_task()
+    } else {
+        TaskConfig::default()
+    };
+    let mut env =
+        FallRecovery::new(robot, task.clone(), args.init.clone()).map_err(anyhow::Error::msg)?;
+    let mut policy = match &args.policy {
+        Some(p) => Some(
+            Policy::load(p, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
+    };
+    if let Some(mu) = args.friction {
+        env.world_mut().set_friction(mu);
+    }
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    env.reset(args.seed, &mut obs);
+    let hold = env.hold_action();
+    let mut camera =
+        Camera::new(env.world(), args.width, args.height, 0.0).map_err(anyhow::Error::msg)?;
+    let every = (task.policy_hz / args.fps).round().max(1.0) as usize;
+    let steps = (args.seconds * task.policy_hz).round() as usize;
+    let mut frames = Vec::new();
+    let mut success = false;
+    for k in 0..=steps {
+        if k % every == 0 {
+            let mut f = camera.render(env.world_mut()).map_err(anyhow::Error::msg)?;
+            mark_status(&mut f, success);
+            frames.push(f);
+        }
+        if k == steps {
+            break;
+        }
+        let a = match policy.as_mut() {
+            Some(p) => p.act(&obs),
+            None => hold.clone(),
+        };
+        let s = env.step(&a, &mut obs);
+        success = s.success;
+        if s.unstable {
+            eprintln!("simulation went unstable at step {k}; the video stops there");
+            break;
+        }
+    }
+    let fps = task.policy_hz / every as f64;
+    if ext == "gif" {
+        write_gif(&args.out, &frames, fps)?;
+    } else {
+        write_mp4(&args.out, &frames, fps)?;
+    }
+    if let Some(strip) = &args.strip {
+        write_strip(strip, &frames, args.strip_frames)?;
+    }
+    Ok(frames.len())
+}
+
+/// A thin bar along the top: green while the success criterion holds, grey otherwise.
+fn mark_status(f: &mut Frame, success: bool) {
+    let color = if success {
+        [40, 170, 60]
+    } else {
+        [150, 150, 150]
+    };
+    for y in 0..(f.height / 60).max(3) {
+        for x in 0..f.width {
+            let i = 3 * (y * f.width + x);
+            f.rgb[i..i + 3].copy_from_slice(&color);
+        }
+    }
+}
+
+fn which(cmd: &str) -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join(cmd))
+            .find(|c| c.is_file())
+    })
+}
+
+pub fn write_gif(path: &Path, frames: &[Frame], fps: f64) -> Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let (w, h) = (frames[0].width as u16, frames[0].height as u16);
+    let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), w, h, &[])?;
+    enc.set_repeat(gif::Repeat::Infinite)?;
+    let delay = (100.0 / fps).round() as u16;
+    for f in frames {
+        let mut frame = gif::Frame::from_rgb_speed(w, h, &f.rgb, 20);
+        frame.delay = delay;
+        enc.write_frame(&frame)?;
+    }
+    Ok(())
+}
+
+fn write_mp4(path: &Path, frames: &[Frame], fps: f64) -> Result<()> {
+    let (w, h) = (frames[0].width, frames[0].height);
+    let mut child = std::process::Command::new("ffmpeg")
+        .args([
+            "-y",
+            "-loglevel",
+            "error",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+        ])
+        .args([
+            "-s",
+            &format!("{w}x{h}"),
+            "-r",
+            &format!("{fps}"),
+            "-i",
+            "-",
+        ])
+        .args(["-pix_fmt", "yuv420p", "-vcodec", "libx264"])
+        .arg(path)
+        .stdin(std::process::Stdio::piped())
+        .spawn()
+        .context("starting ffmpeg")?;
+    {
+        let stdin = child.stdin.as_mut().context("ffmpeg stdin")?;
+        for f in frames {
+            stdin.write_all(&f.rgb)?;
+        }
+    }
+    let status = child.wait()?;
+    if !status.success() {
+        bail!("ffmpeg failed writing {}", path.display());
+    }
+    Ok(())
+}
+
+/// `n` frames evenly spaced over the episode, side by side in one PNG.
+pub fn write_strip(path: &Path, frames: &[Frame], n: usize) -> Result<()> {
+    let n = n.clamp(1, frames.len());
+    let (w, h) = (frames[0].width, frames[0].height);
+    let picks: Vec<&Frame> = (0..n)
+        .map(|i| &frames[i * (frames.len() - 1) / (n - 1).max(1)])
+        .collect();
+    let mut rgb = vec![255u8; 3 * w * n * h];
+    for (k, f) in picks.iter().enumerate() {
+        for y in 0..h {
+            let dst = 3 * (y * w * n + k * w);
+            rgb[dst..dst + 3 * w].copy_from_slice(&f.rgb[3 * y * w..3 * (y + 1) * w]);
+        }
+    }
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), (w * n) as u32, h as u32);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.write_header()?.write_image_data(&rgb)?;
+    Ok(())
+}

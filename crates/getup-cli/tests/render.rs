@@ -1,0 +1,106 @@
+//! Rendering: frames show the robot, videos have the frame count their length asks for.
+#![cfg(feature = "render")]
+
+use std::process::Command;
+
+fn getup(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_getup"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("getup runs")
+}
+
+fn gif_frames(path: &std::path::Path) -> Vec<Vec<u8>> {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let mut frames = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        frames.push(f.buffer.to_vec());
+    }
+    frames
+}
+
+#[test]
+fn video_has_expected_frames_and_shows_the_robot() {
+    let dir = std::env::temp_dir().join(format!("getup-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gif = dir.join("stand.gif");
+    let strip = dir.join("strip.png");
+    let out = getup(&[
+        "render",
+        "--robot",
+        "a1",
+        "--init",
+        "posture:standing",
+        "--seconds",
+        "2",
+        "--fps",
+        "12.5",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--out",
+        gif.to_str().unwrap(),
+        "--strip",
+        strip.to_str().unwrap(),
+        "--strip-frames",
+        "4",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // 2 s at 12.5 fps: 25 frames plus the first one.
+    let frames = gif_frames(&gif);
+    assert_eq!(frames.len(), 26);
+    // Not blank: many distinct colours.
+    let mut colours: Vec<&[u8]> = frames[5].chunks(4).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 20, "{} colours", colours.len());
+    let info = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&strip).unwrap(),
+    ))
+    .read_info()
+    .unwrap();
+    assert_eq!((info.info().width, info.info().height), (640, 120));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_render_requests_give_clear_errors() {
+    let out = getup(&["render", "--robot", "a1", "--out", "/tmp/x.avi"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains(".gif"));
+    let out = getup(&[
+        "render",
+        "--policy",
+        "/nonexistent/policy",
+        "--out",
+        "/tmp/x.gif",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("/nonexistent/policy"),
+        "{err}"
+    );
+    let out = getup(&[
+        "render",
+        "--robot",
+        "a1",
+        "--init",
+        "posture:standing",
+        "--seconds",
+        "0.1",
+        "--out",
+        "/nonexistent-dir/x.gif",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("/nonexistent-dir/x.gif"),
+        "{err}"
+    );
+}
