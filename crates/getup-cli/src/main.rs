@@ -8,6 +8,7 @@ use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod bench;
 mod eval;
 mod plot;
 #[cfg(feature = "render")]
@@ -76,6 +77,14 @@ enum Command {
         /// Ground friction for every contact.
         #[arg(long)]
         friction: Option<f64>,
+    },
+    /// Measure physics, task, learner and inference speed on this machine.
+    Bench {
+        #[arg(long, default_values_t = vec!["a1".to_string()], num_args = 1..)]
+        robots: Vec<String>,
+        /// Seconds per measurement.
+        #[arg(long, default_value_t = 3.0)]
+        seconds: f64,
     },
     /// Success rate of policies over seeded fallen starts never used in training (IV.E).
     Eval {
@@ -224,6 +233,7 @@ fn main() -> Result<()> {
             );
             Ok(())
         }
+        Command::Bench { robots, seconds } => bench::bench(&robots, seconds),
         Command::Eval {
             policy,
             runs,

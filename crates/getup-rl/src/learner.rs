@@ -7,7 +7,7 @@ use crate::checkpoint::{
 use crate::env::Env;
 use crate::normalizer::Normalizer;
 use crate::replay::{Batch, Replay};
-use crate::sac::{Sac, SacConfig, UpdateStats};
+use crate::sac::{ActorSampler, Sac, SacConfig, UpdateStats};
 use crate::vec_env::{VecEnv, VecStep};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -24,6 +24,10 @@ pub struct LearnerConfig {
     /// Gradient updates per collected transition (update-to-data ratio).
     pub updates_per_step: f64,
     pub seed: u64,
+    /// Batch steps of all environments per collection round.
+    pub round_steps: usize,
+    /// Collect on another thread while learning (same results, less wall-clock).
+    pub overlap: bool,
 }
 
 impl Default for LearnerConfig {
@@ -33,6 +37,8 @@ impl Default for LearnerConfig {
             warmup_steps: 10_000,
             updates_per_step: 0.25,
             seed: 0,
+            round_steps: 16,
+            overlap: true,
         }
     }
 }
@@ -140,80 +146,162 @@ impl<E: Env> Learner<E> {
         Ok((meta.task, state.extra))
     }
 
-    /// Collects at least `transitions` transitions (whole batches of all environments),
-    /// updating as it goes.
+    /// Collects at least `transitions` transitions (whole rounds of `round_steps` batch steps of
+    /// all environments), updating as it goes. In each round the environments step on another
+    /// thread with a frozen copy of the actor while this thread performs the updates owed by
+    /// the previous rounds' data; with `overlap` off the two run one after the other. Both give
+    /// the same result: the updates never see the data of the round running beside them.
     pub fn run(&mut self, transitions: usize) -> CollectStats {
         let mut stats = CollectStats::default();
-        let (n, d, a) = (self.envs.len(), self.envs.obs_dim(), self.envs.act_dim());
-        let mut next = vec![0.0f32; n * d];
-        let mut out = vec![VecStep::default(); n];
-        let mut reference = vec![0.0f32; n * a];
+        let n = self.envs.len();
         while stats.transitions < transitions {
-            let obs = self.envs.observations().to_vec();
-            for (i, env) in self.envs.envs().iter().enumerate() {
-                if !env.action_reference(&mut reference[i * a..(i + 1) * a]) {
-                    reference[i * a..(i + 1) * a]
-                        .iter_mut()
-                        .for_each(|r| *r = 0.0);
+            let warm = (self.transitions as usize) < self.cfg.warmup_steps;
+            let mut sampler = (!warm).then(|| self.sac.sampler(self.rng.random()));
+            let mut random = ChaCha8Rng::seed_from_u64(self.rng.random());
+            let normalizer = self.normalizer.clone();
+            let steps = self.cfg.round_steps;
+            let owed = self.take_owed_updates();
+            let Learner {
+                envs,
+                sac,
+                replay,
+                rng,
+                batch,
+                normalizer: norm_now,
+                ..
+            } = self;
+            let mut learn = || {
+                let mut last = None;
+                for _ in 0..owed {
+                    replay.sample(sac.cfg.batch_size, rng, batch);
+                    norm_now.apply(&mut batch.obs);
+                    norm_now.apply(&mut batch.next_obs);
+                    last = Some(sac.update(batch));
                 }
-            }
-            let actions: Vec<f32> = if (self.transitions as usize) < self.cfg.warmup_steps {
-                (0..n * a)
-                    .map(|_| self.rng.random_range(-1.0..1.0))
-                    .collect()
-            } else {
-                let mut x = obs.clone();
-                self.normalizer.apply(&mut x);
-                self.sac.act(&x, n, false)
+                last
             };
-            self.envs.step(&actions, &mut next, &mut out);
-            for i in 0..n {
-                let s = out[i].step;
-                if s.unstable {
-                    stats.unstable += 1;
-                } else {
-                    let row = |v: &[f32], k: usize| v[i * k..(i + 1) * k].to_vec();
-                    self.replay.push(
-                        &row(&obs, d),
-                        &row(&actions, a),
-                        s.reward,
-                        &row(&next, d),
-                        s.terminated,
-                        &row(&reference, a),
-                    );
-                    self.normalizer.update(&next[i * d..(i + 1) * d]);
-                    self.running_return[i] += s.reward as f64;
-                }
-                if s.done() {
-                    stats.episodes_done += 1;
-                    stats.episode_returns.push(self.running_return[i]);
-                    stats.episode_successes.push(s.success);
-                    self.running_return[i] = 0.0;
-                }
+            let (round, last) = if self.cfg.overlap {
+                std::thread::scope(|scope| {
+                    let collector = scope
+                        .spawn(|| collect(envs, sampler.as_mut(), &normalizer, steps, &mut random));
+                    let last = learn();
+                    (collector.join().expect("collector thread"), last)
+                })
+            } else {
+                let last = learn();
+                (
+                    collect(envs, sampler.as_mut(), &normalizer, steps, &mut random),
+                    last,
+                )
+            };
+            if last.is_some() {
+                stats.last_update = last;
             }
-            stats.transitions += n;
-            self.transitions += n as u64;
-            if (self.transitions as usize) >= self.cfg.warmup_steps
-                && self.replay.len() >= self.sac.cfg.batch_size
-            {
-                self.update_credit += n as f64 * self.cfg.updates_per_step;
-                while self.update_credit >= 1.0 {
-                    self.update_credit -= 1.0;
-                    stats.last_update = Some(self.update_once());
-                    stats.updates += 1;
-                }
-            }
+            stats.updates += owed;
+            self.absorb(round, &mut stats);
+            stats.transitions += steps * n;
+            self.transitions += (steps * n) as u64;
         }
         stats
     }
 
-    fn update_once(&mut self) -> UpdateStats {
-        self.replay
-            .sample(self.sac.cfg.batch_size, &mut self.rng, &mut self.batch);
-        self.normalizer.apply(&mut self.batch.obs);
-        self.normalizer.apply(&mut self.batch.next_obs);
-        self.sac.update(&self.batch)
+    /// Updates earned so far at the update-to-data ratio, once learning may start.
+    fn take_owed_updates(&mut self) -> usize {
+        let ready = (self.transitions as usize) >= self.cfg.warmup_steps
+            && self.replay.len() >= self.sac.cfg.batch_size;
+        if !ready {
+            return 0;
+        }
+        let owed = self.update_credit.floor();
+        self.update_credit -= owed;
+        owed as usize
     }
+
+    /// Stores a round's transitions and books its episodes.
+    fn absorb(&mut self, round: Vec<Transition>, stats: &mut CollectStats) {
+        let ready = (self.transitions as usize) >= self.cfg.warmup_steps;
+        for t in round {
+            if t.step.unstable {
+                stats.unstable += 1;
+            } else {
+                self.replay.push(
+                    &t.obs,
+                    &t.act,
+                    t.step.reward,
+                    &t.next_obs,
+                    t.step.terminated,
+                    &t.reference,
+                );
+                self.normalizer.update(&t.next_obs);
+                self.running_return[t.env] += t.step.reward as f64;
+                if ready {
+                    self.update_credit += self.cfg.updates_per_step;
+                }
+            }
+            if t.step.done() {
+                stats.episodes_done += 1;
+                stats.episode_returns.push(self.running_return[t.env]);
+                stats.episode_successes.push(t.step.success);
+                self.running_return[t.env] = 0.0;
+            }
+        }
+    }
+}
+
+/// One environment step as collected.
+struct Transition {
+    env: usize,
+    obs: Vec<f32>,
+    act: Vec<f32>,
+    next_obs: Vec<f32>,
+    reference: Vec<f32>,
+    step: crate::env::Step,
+}
+
+/// Steps all environments `steps` times with the sampler (random actions when None).
+fn collect<E: Env>(
+    envs: &mut VecEnv<E>,
+    mut sampler: Option<&mut ActorSampler>,
+    normalizer: &Normalizer,
+    steps: usize,
+    random: &mut ChaCha8Rng,
+) -> Vec<Transition> {
+    let (n, d, a) = (envs.len(), envs.obs_dim(), envs.act_dim());
+    let mut next = vec![0.0f32; n * d];
+    let mut out = vec![VecStep::default(); n];
+    let mut reference = vec![0.0f32; n * a];
+    let mut round = Vec::with_capacity(steps * n);
+    for _ in 0..steps {
+        let obs = envs.observations().to_vec();
+        for (i, env) in envs.envs().iter().enumerate() {
+            if !env.action_reference(&mut reference[i * a..(i + 1) * a]) {
+                reference[i * a..(i + 1) * a]
+                    .iter_mut()
+                    .for_each(|r| *r = 0.0);
+            }
+        }
+        let actions: Vec<f32> = match sampler.as_deref_mut() {
+            None => (0..n * a).map(|_| random.random_range(-1.0..1.0)).collect(),
+            Some(s) => {
+                let mut x = obs.clone();
+                normalizer.apply(&mut x);
+                s.act(&x, n, false)
+            }
+        };
+        envs.step(&actions, &mut next, &mut out);
+        for i in 0..n {
+            let row = |v: &[f32], k: usize| v[i * k..(i + 1) * k].to_vec();
+            round.push(Transition {
+                env: i,
+                obs: row(&obs, d),
+                act: row(&actions, a),
+                next_obs: row(&next, d),
+                reference: row(&reference, a),
+                step: out[i].step,
+            });
+        }
+    }
+    round
 }
 
 /// Runs one episode with the deterministic mean action; returns (return, success at the end,

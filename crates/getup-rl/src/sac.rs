@@ -215,6 +215,42 @@ fn init_uniform<M: Module>(module: M, rng: &mut ChaCha8Rng) -> M {
     module.map(&mut UniformInit { rng, fan_in: 1 })
 }
 
+/// A frozen actor that samples actions (see [`Sac::sampler`]).
+pub struct ActorSampler {
+    actor: Actor,
+    device: Device,
+    log_std: (f64, f64),
+    obs_dim: usize,
+    act_dim: usize,
+    rng: ChaCha8Rng,
+}
+
+impl ActorSampler {
+    /// Actions for `rows` normalised observations: tanh(mean) when `deterministic`, else a sample.
+    pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
+        let x = Tensor::from_data(
+            TensorData::new(obs.to_vec(), [rows, self.obs_dim]),
+            &self.device,
+        );
+        let (mean, raw) = self.actor.forward(x);
+        let a = if deterministic {
+            mean.tanh()
+        } else {
+            let n: Vec<f32> = (0..rows * self.act_dim)
+                .map(|_| StandardNormal.sample(&mut self.rng))
+                .collect();
+            let eps = Tensor::from_data(TensorData::new(n, [rows, self.act_dim]), &self.device);
+            tanh_gaussian_sample(
+                mean,
+                bound_log_std(raw, self.log_std.0, self.log_std.1),
+                eps,
+            )
+            .0
+        };
+        a.into_data().try_to_vec::<f32>().expect("f32 actions")
+    }
+}
+
 pub struct Sac {
     pub cfg: SacConfig,
     pub obs_dim: usize,
@@ -333,17 +369,21 @@ impl Sac {
     /// Actions for `rows` (already normalised) observations: the mean action tanh(mu) when
     /// `deterministic`, else a sample. Uses a copy of the actor without autodiff.
     pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
-        let actor = self.actor.valid();
-        let x = self.tensor(obs, rows, self.obs_dim, &self.inner.clone());
-        let (mean, raw) = actor.forward(x);
-        let a = if deterministic {
-            mean.tanh()
-        } else {
-            let log_std = bound_log_std(raw, self.cfg.log_std_min, self.cfg.log_std_max);
-            let eps = self.noise(rows, &self.inner.clone());
-            tanh_gaussian_sample(mean, log_std, eps).0
-        };
-        a.into_data().try_to_vec::<f32>().expect("f32 actions")
+        let seed = rand::Rng::random(&mut self.rng);
+        self.sampler(seed).act(obs, rows, deterministic)
+    }
+
+    /// A copy of the current actor (without autodiff) that acts on its own, e.g. on another
+    /// thread while this agent keeps learning; `seed` drives its exploration noise.
+    pub fn sampler(&self, seed: u64) -> ActorSampler {
+        ActorSampler {
+            actor: self.actor.valid(),
+            device: self.inner.clone(),
+            log_std: (self.cfg.log_std_min, self.cfg.log_std_max),
+            obs_dim: self.obs_dim,
+            act_dim: self.act_dim,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
     }
 
     /// One gradient step of critics, actor and temperature on a batch whose observations are

@@ -9,6 +9,7 @@ fn learner(seed: u64) -> Learner<PointMass> {
         warmup_steps: 100,
         updates_per_step: 0.5,
         seed,
+        ..Default::default()
     };
     let sac = SacConfig {
         hidden: vec![16, 16],

@@ -11,6 +11,7 @@ fn sac_learns_to_hold_a_point_mass_at_the_origin() {
         warmup_steps: 1000,
         updates_per_step: 0.5,
         seed: 3,
+        ..Default::default()
     };
     let sac = SacConfig {
         hidden: vec![64, 64],
@@ -46,4 +47,33 @@ fn sac_learns_to_hold_a_point_mass_at_the_origin() {
         after > 25.0 && after > before + 10.0,
         "return before {before:.1}, after {after:.1}"
     );
+}
+
+#[test]
+fn overlapped_collection_gives_the_same_run_as_serial() {
+    let run = |overlap: bool| {
+        let cfg = LearnerConfig {
+            num_envs: 2,
+            warmup_steps: 64,
+            updates_per_step: 0.5,
+            seed: 4,
+            round_steps: 8,
+            overlap,
+        };
+        let sac = SacConfig {
+            hidden: vec![16],
+            batch_size: 16,
+            ..Default::default()
+        };
+        let mut l = Learner::new(cfg, sac, vec![PointMass::new(), PointMass::new()]);
+        let s = l.run(400);
+        (
+            s.updates,
+            s.last_update.map(|u| u.critic_loss),
+            l.sac.act(&[0.1, 0.2, 0.0, 0.0], 1, true),
+        )
+    };
+    let (a, b) = (run(true), run(false));
+    assert!(a.0 > 50, "updates happened: {}", a.0);
+    assert_eq!(a, b);
 }

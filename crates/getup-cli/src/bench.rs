@@ -1,0 +1,160 @@
+//! `getup bench`: the speeds that decide whether a user can train on their own CPU.
+
+use crate::load_robot;
+use anyhow::Result;
+use getup_rl::{Batch, Env, Sac, SacConfig, VecEnv};
+use getup_task::{FallRecovery, InitMode, TaskConfig};
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+
+fn per_second(count: usize, start: Instant) -> f64 {
+    count as f64 / start.elapsed().as_secs_f64()
+}
+
+/// Raw MuJoCo steps/s with random PD targets held for 20 steps (no task code at all).
+fn physics_rate(robot: &std::sync::Arc<getup_sim::Robot>, seconds: f64) -> f64 {
+    let cfg = TaskConfig::default();
+    let mut env =
+        FallRecovery::new(robot.clone(), cfg.clone(), InitMode::Ksi).expect("robot checked");
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    env.reset(0, &mut obs);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let n = robot.dof();
+    let mut targets = vec![0.0; n];
+    let (start, mut steps) = (Instant::now(), 0usize);
+    while start.elapsed().as_secs_f64() < seconds {
+        for (i, t) in targets.iter_mut().enumerate() {
+            let [lo, hi] = robot.joints[i].action_range;
+            *t = rng.random_range(lo..hi);
+        }
+        for _ in 0..cfg.substeps() {
+            env.world_mut().pd_step(&targets);
+        }
+        steps += cfg.substeps();
+        if steps % 5000 == 0 {
+            env.reset(steps as u64, &mut obs);
+        }
+    }
+    per_second(steps, start)
+}
+
+/// Task policy steps/s (physics + filters + observation + reward) with `n_envs` environments.
+fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f64) -> f64 {
+    let envs: Vec<_> = (0..n_envs)
+        .map(|_| {
+            FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
+                .expect("robot checked")
+        })
+        .collect();
+    let mut v = VecEnv::new(envs, 0);
+    let (d, a) = (v.obs_dim(), v.act_dim());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut next = vec![0.0f32; n_envs * d];
+    let mut out = vec![Default::default(); n_envs];
+    let (start, mut steps) = (Instant::now(), 0usize);
+    while start.elapsed().as_secs_f64() < seconds {
+        let actions: Vec<f32> = (0..n_envs * a)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        v.step(&actions, &mut next, &mut out);
+        steps += n_envs;
+    }
+    per_second(steps, start)
+}
+
+fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64) -> f64 {
+    let mut sac = Sac::new(
+        SacConfig {
+            batch_size: batch,
+            ..SacConfig::default()
+        },
+        obs,
+        act,
+        0,
+    );
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    let mut rand_vec = |n: usize| {
+        (0..n)
+            .map(|_| rng.random_range(-1.0f32..1.0))
+            .collect::<Vec<_>>()
+    };
+    let b = Batch {
+        size: batch,
+        obs: rand_vec(batch * obs),
+        act: rand_vec(batch * act),
+        reward: rand_vec(batch),
+        next_obs: rand_vec(batch * obs),
+        terminal: vec![0.0; batch],
+        reference: rand_vec(batch * act),
+    };
+    sac.update(&b); // warm-up
+    let (start, mut n) = (Instant::now(), 0usize);
+    while start.elapsed().as_secs_f64() < seconds {
+        sac.update(&b);
+        n += 1;
+    }
+    per_second(n, start)
+}
+
+fn inference_latency_us(obs: usize, act: usize) -> f64 {
+    let mut sac = Sac::new(SacConfig::default(), obs, act, 0);
+    let x = vec![0.1f32; obs];
+    for _ in 0..100 {
+        sac.act(&x, 1, true);
+    }
+    let n = 2000;
+    let start = Instant::now();
+    for _ in 0..n {
+        sac.act(&x, 1, true);
+    }
+    start.elapsed().as_secs_f64() * 1e6 / n as f64
+}
+
+pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("getup bench: {cores} cores, {seconds} s per measurement");
+    println!(
+        "{:<10} {:>14} {:>14} {:>16} {:>10} {:>16}",
+        "robot",
+        "physics st/s",
+        "task st/s 1",
+        &format!("task st/s {cores}x"),
+        "overhead",
+        "scaling"
+    );
+    for name in robots {
+        let robot = load_robot(name)?;
+        let physics = physics_rate(&robot, seconds);
+        let one = task_rate(&robot, 1, seconds);
+        let all = task_rate(&robot, 4 * cores, seconds);
+        let ideal = physics / TaskConfig::default().substeps() as f64;
+        println!(
+            "{:<10} {:>14.0} {:>14.0} {:>16.0} {:>9.1}% {:>15.2}x",
+            name,
+            physics,
+            one,
+            all,
+            100.0 * (1.0 - one / ideal),
+            all / one
+        );
+    }
+    let robot = load_robot(&robots[0])?;
+    let (d, a) = (getup_task::observation_size(&robot), robot.dof());
+    for batch in [128, 256] {
+        let rate = update_rate(d, a, batch, seconds);
+        println!(
+            "SAC update ({d} obs, {a} act, 2x256), batch {batch}: {rate:.1} updates/s ({:.2} ms each)",
+            1000.0 / rate
+        );
+    }
+    println!(
+        "policy inference, one observation: {:.1} us",
+        inference_latency_us(d, a)
+    );
+    let bytes = getup_rl::Replay::bytes_at_capacity(1_000_000, d, a);
+    println!(
+        "replay buffer at 1e6 transitions: {:.0} MB",
+        bytes as f64 / 1e6
+    );
+    Ok(())
+}
