@@ -32,6 +32,12 @@ pub struct TaskConfig {
     pub rsi_settle_seconds: f64,
     /// RSI: give up looking for a pose free of self-collision after this many tries.
     pub rsi_max_tries: usize,
+    /// The key posture the zero action maps onto. The action still spans each joint's whole
+    /// range (III.C: "re-scaled to the limits of each joint"), linearly on either side of this
+    /// centre, so an untrained policy commands roughly this posture instead of the middle of
+    /// every range (for A1 the middle of the thigh range points the legs backwards).
+    /// None: the middle of each range.
+    pub action_center_posture: Option<String>,
 }
 
 impl Default for TaskConfig {
@@ -51,6 +57,7 @@ impl Default for TaskConfig {
             ksi_settle_seconds: 0.5,
             rsi_settle_seconds: 0.0,
             rsi_max_tries: 1000,
+            action_center_posture: Some("standing".into()),
         }
     }
 }

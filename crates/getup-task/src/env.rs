@@ -85,6 +85,8 @@ pub struct FallRecovery {
     last_reward: RewardTerms,
     /// Name of the key posture the episode started from (None for RSI).
     start_posture: Option<String>,
+    /// Target angle of each joint that the zero action maps onto.
+    action_center: Vec<f64>,
 }
 
 impl FallRecovery {
@@ -93,6 +95,32 @@ impl FallRecovery {
         init.check(&robot.spec)?;
         let layout = ObsLayout::of(&robot);
         let n = robot.dof();
+        let action_center = match &cfg.action_center_posture {
+            None => robot
+                .joints
+                .iter()
+                .map(|j| 0.5 * (j.action_range[0] + j.action_range[1]))
+                .collect(),
+            Some(name) => {
+                let p = robot.spec.posture(name).ok_or_else(|| {
+                    format!(
+                        "action_center_posture: robot `{}` has no posture `{name}`",
+                        robot.name()
+                    )
+                })?;
+                // Strictly inside the range, so both halves of the map have a slope.
+                let inside = |q: f64, j: &getup_sim::robot::JointIndex| {
+                    let [lo, hi] = j.action_range;
+                    let margin = 1e-3 * (hi - lo);
+                    q.clamp(lo + margin, hi - margin)
+                };
+                p.joints
+                    .iter()
+                    .zip(&robot.joints)
+                    .map(|(&q, j)| inside(q, j))
+                    .collect()
+            }
+        };
         let world = World::new(robot, cfg.timestep());
         Ok(FallRecovery {
             state_filter: Butterworth::new(
@@ -114,6 +142,7 @@ impl FallRecovery {
             steps: 0,
             last_reward: RewardTerms::default(),
             start_posture: None,
+            action_center,
             world,
             cfg,
             init,
@@ -172,16 +201,30 @@ impl FallRecovery {
             .collect()
     }
 
-    /// Maps an action in (-1, 1) to a target angle in the joint's action range.
+    /// Maps an action in (-1, 1) onto the joint's action range [lo, hi] as a target angle:
+    /// -1 -> lo, 0 -> the centre, +1 -> hi, linear on each side of the centre (see
+    /// `TaskConfig::action_center_posture`).
     pub fn action_to_target(&self, joint: usize, a: f64) -> f64 {
         let [lo, hi] = self.world.robot.joints[joint].action_range;
-        lo + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
+        let c = self.action_center[joint];
+        let a = a.clamp(-1.0, 1.0);
+        if a < 0.0 {
+            c + a * (c - lo)
+        } else {
+            c + a * (hi - c)
+        }
     }
 
     /// The inverse of [`Self::action_to_target`]: an angle in action space (clipped to [-1, 1]).
     pub fn target_to_action(&self, joint: usize, q: f64) -> f64 {
         let [lo, hi] = self.world.robot.joints[joint].action_range;
-        (2.0 * (q - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0)
+        let c = self.action_center[joint];
+        let a = if q < c {
+            (q - c) / (c - lo)
+        } else {
+            (q - c) / (hi - c)
+        };
+        a.clamp(-1.0, 1.0)
     }
 
     /// Writes the unfiltered observation of the current state into `self.raw`.

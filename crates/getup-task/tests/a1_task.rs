@@ -323,3 +323,43 @@ fn vectorised_envs_match_serial_envs() {
         assert_eq!(next, sobs.concat());
     }
 }
+
+#[test]
+fn action_map_spans_each_range_and_centres_on_standing() {
+    let e = env(InitMode::Ksi);
+    let standing = &e.robot().spec.posture("standing").unwrap().joints;
+    for (k, j) in e.robot().joints.iter().enumerate() {
+        assert!(
+            (e.action_to_target(k, 0.0) - standing[k]).abs()
+                < 1e-2 * (j.action_range[1] - j.action_range[0])
+        );
+        assert_eq!(e.action_to_target(k, -1.0), j.action_range[0]);
+        assert_eq!(e.action_to_target(k, 1.0), j.action_range[1]);
+        assert_eq!(e.action_to_target(k, 5.0), j.action_range[1], "clipped");
+        for a in [-0.9, -0.3, 0.2, 0.7] {
+            let q = e.action_to_target(k, a);
+            assert!((e.target_to_action(k, q) - a).abs() < 1e-12);
+        }
+    }
+    // Without a centre posture the zero action is the middle of each range.
+    let cfg = TaskConfig {
+        action_center_posture: None,
+        ..TaskConfig::default()
+    };
+    let mid = FallRecovery::new(a1(), cfg, InitMode::Ksi).unwrap();
+    let j = &mid.robot().joints[1];
+    assert!(
+        (mid.action_to_target(1, 0.0) - 0.5 * (j.action_range[0] + j.action_range[1])).abs()
+            < 1e-12
+    );
+    let bad = TaskConfig {
+        action_center_posture: Some("handstand".into()),
+        ..TaskConfig::default()
+    };
+    assert!(
+        FallRecovery::new(a1(), bad, InitMode::Ksi)
+            .err()
+            .unwrap()
+            .contains("handstand")
+    );
+}
