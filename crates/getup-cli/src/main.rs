@@ -78,6 +78,25 @@ enum Command {
         #[arg(long)]
         friction: Option<f64>,
     },
+    /// Plot learning curves (curve.csv files of runs) against each other.
+    Plot {
+        /// curve.csv files, or run folders holding one.
+        #[arg(long, required = true, num_args = 1..)]
+        curves: Vec<PathBuf>,
+        /// One label per curve (default: the folder or file name).
+        #[arg(long, num_args = 1..)]
+        labels: Vec<String>,
+        /// x axis: minutes, episodes or samples.
+        #[arg(long, default_value = "minutes")]
+        x: String,
+        /// y column: test_return or train_return.
+        #[arg(long, default_value = "test_return")]
+        y: String,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value = "learning curves")]
+        title: String,
+    },
     /// Measure physics, task, learner and inference speed on this machine.
     Bench {
         #[arg(long, default_values_t = vec!["a1".to_string()], num_args = 1..)]
@@ -233,6 +252,14 @@ fn main() -> Result<()> {
             );
             Ok(())
         }
+        Command::Plot {
+            curves,
+            labels,
+            x,
+            y,
+            out,
+            title,
+        } => train::plot_runs(&curves, &labels, &x, &y, &out, &title),
         Command::Bench { robots, seconds } => bench::bench(&robots, seconds),
         Command::Eval {
             policy,

@@ -272,3 +272,73 @@ fn save_checkpoint<E: Env>(
         )
         .map_err(anyhow::Error::msg)
 }
+
+/// Several runs' curves in one chart (`getup plot`).
+pub fn plot_runs(
+    curves: &[PathBuf],
+    labels: &[String],
+    x: &str,
+    y: &str,
+    out: &Path,
+    title: &str,
+) -> Result<()> {
+    const COLORS: [RGBColor; 6] = [
+        RGBColor(200, 40, 40),
+        RGBColor(40, 90, 200),
+        RGBColor(30, 150, 60),
+        RGBColor(220, 140, 20),
+        RGBColor(130, 60, 170),
+        RGBColor(90, 90, 90),
+    ];
+    let mut names = Vec::new();
+    let mut points = Vec::new();
+    for (i, c) in curves.iter().enumerate() {
+        let file = if c.is_dir() {
+            c.join("curve.csv")
+        } else {
+            c.clone()
+        };
+        let rows = read_curve(&file)?;
+        let px = |r: &CurveRow| match x {
+            "minutes" => Ok(r.wall_seconds / 60.0),
+            "episodes" => Ok(r.episode as f64),
+            "samples" => Ok(r.transitions as f64),
+            other => bail!("--x {other}: use minutes, episodes or samples"),
+        };
+        let py = |r: &CurveRow| match y {
+            "test_return" => Ok(r.test_return),
+            "train_return" => Ok(r.train_return),
+            other => bail!("--y {other}: use test_return or train_return"),
+        };
+        points.push(
+            rows.iter()
+                .map(|r| Ok((px(r)?, py(r)?)))
+                .collect::<Result<Vec<_>>>()?,
+        );
+        names.push(labels.get(i).cloned().unwrap_or_else(|| {
+            let stem = if c.is_dir() {
+                c.file_name()
+            } else {
+                c.file_stem()
+            };
+            stem.map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        }));
+    }
+    let series: Vec<Series> = names
+        .iter()
+        .zip(points)
+        .enumerate()
+        .map(|(i, (n, p))| Series {
+            name: n,
+            points: p,
+            color: COLORS[i % COLORS.len()],
+        })
+        .collect();
+    let x_label = match x {
+        "minutes" => "wall-clock minutes",
+        "episodes" => "training episode",
+        _ => "transitions",
+    };
+    line_chart(out, title, x_label, y, &series)
+}

@@ -36,7 +36,8 @@ pub struct SacConfig {
     pub weight_decay: f64,
     pub batch_size: usize,
     pub replay_capacity: usize,
-    /// lambda of the smoothing loss lambda |mu(s) - q|^2.
+    /// lambda of the smoothing loss lambda |mu(s) - q|^2 (mu: the Gaussian mean before tanh,
+    /// q: the measured joint angles in action space, taken through atanh).
     pub smoothing: f64,
     pub entropy: Entropy,
     /// Bounds of the policy's log-std (a smooth squash keeps it inside).
@@ -418,14 +419,21 @@ impl Sac {
             .critic_opt
             .step(self.cfg.learning_rate, self.critic.clone(), grads);
 
-        // Actor: alpha log pi - min Q(s, a~pi) + lambda |tanh(mu) - q_measured|^2.
+        // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         let (mean, raw) = self.actor.forward(obs.clone());
         let eps = self.noise(n, &dev);
         let log_std = bound_log_std(raw, self.cfg.log_std_min, self.cfg.log_std_max);
         let (pi_a, logp) = tanh_gaussian_sample(mean.clone(), log_std, eps);
         let q_pi = self.critic.clone().no_grad().min_q(obs, pi_a);
-        let reference = self.tensor(&b.reference, n, a, &dev);
-        let smoothing = (mean.tanh() - reference).square().sum_dim(1).mean();
+        let pre_squash: Vec<f32> = b
+            .reference
+            .iter()
+            .map(|q| q.clamp(-0.995, 0.995).atanh())
+            .collect();
+        let reference = self.tensor(&pre_squash, n, a, &dev);
+        // Compared before the squash: mu against atanh(q). On tanh(mu) the gradient vanishes once
+        // the mean saturates, and a saturated policy (joints pinned at their limits) never returns.
+        let smoothing = (mean - reference).square().sum_dim(1).mean();
         let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean()
             + smoothing.clone().mul_scalar(self.cfg.smoothing);
         let actor_loss_value = actor_loss.clone().into_scalar::<f32>() as f64;
