@@ -1,8 +1,22 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: fetch MuJoCo, build getup, run the A1 fall-recovery task.
+# The main job on a fresh machine: fetch MuJoCo, build getup, train A1 to get up for a few
+# minutes, then watch it: a GIF and a snapshot strip of the learned policy from a supine fall,
+# and its success rate over seeded random falls. Then the same for the committed A1 policy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+minutes="${DEMO_MINUTES:-3}"
 bash scripts/fetch-mujoco.sh
 cargo build --release -p getup-cli
-target/release/getup robots
-target/release/getup rollout --robot a1 --init ksi --seed 0 --episodes 6
+getup=target/release/getup
+$getup robots
+out="runs/demo-$(date +%Y%m%d-%H%M%S)"
+$getup train --robot a1 --init ksi --seed 0 --out "$out" --minutes "$minutes"
+$getup render --policy "$out/policy" --init posture:supine --out "$out/supine.gif" --strip "$out/supine.png"
+$getup eval --policy "$out/policy" --runs 6 | tail -n 1
+echo "learning curve: $out/curve.png, video: $out/supine.gif, snapshots: $out/supine.png"
+if [ -f results/a1-ksi/policy/policy.json ]; then
+  $getup render --policy results/a1-ksi/policy --init posture:supine --out "$out/committed-supine.gif" \
+    --strip "$out/committed-supine.png"
+  $getup eval --policy results/a1-ksi/policy --runs 6 | tail -n 1
+  echo "committed policy: $out/committed-supine.gif"
+fi

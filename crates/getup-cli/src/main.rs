@@ -47,37 +47,7 @@ enum Command {
     Train(TrainArgs),
     /// Render a rollout to a GIF or MP4 (and a strip of snapshots as PNG).
     #[cfg(feature = "render")]
-    Render {
-        /// Policy folder; without it the start posture is held still (needs --robot).
-        #[arg(long)]
-        policy: Option<PathBuf>,
-        #[arg(long)]
-        robot: Option<String>,
-        /// Start: posture:<name>, ksi, rsi (a random fall, settled), ...
-        #[arg(long, default_value = "posture:supine")]
-        init: InitMode,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        #[arg(long, default_value_t = 10.0)]
-        seconds: f64,
-        #[arg(long, default_value_t = 12.5)]
-        fps: f64,
-        #[arg(long, default_value_t = 480)]
-        width: usize,
-        #[arg(long, default_value_t = 360)]
-        height: usize,
-        /// Output video: .gif, or .mp4 (needs ffmpeg).
-        #[arg(long)]
-        out: PathBuf,
-        /// Also write this many snapshots side by side into a PNG.
-        #[arg(long)]
-        strip: Option<PathBuf>,
-        #[arg(long, default_value_t = 6)]
-        strip_frames: usize,
-        /// Ground friction for every contact.
-        #[arg(long)]
-        friction: Option<f64>,
-    },
+    Render(render::RenderArgs),
     /// Plot learning curves (curve.csv files of runs) against each other.
     Plot {
         /// curve.csv files, or run folders holding one.
@@ -214,34 +184,7 @@ fn main() -> Result<()> {
             episodes,
         } => rollout(&robot, init, seed, episodes),
         #[cfg(feature = "render")]
-        Command::Render {
-            policy,
-            robot,
-            init,
-            seed,
-            seconds,
-            fps,
-            width,
-            height,
-            out,
-            strip,
-            strip_frames,
-            friction,
-        } => {
-            let args = render::RenderArgs {
-                policy,
-                robot,
-                init,
-                seed,
-                seconds,
-                fps,
-                width,
-                height,
-                out,
-                strip,
-                strip_frames,
-                friction,
-            };
+        Command::Render(args) => {
             let n = render::render(&args)?;
             println!(
                 "wrote {} ({n} frames){}",

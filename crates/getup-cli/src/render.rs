@@ -9,18 +9,36 @@ use getup_task::{FallRecovery, InitMode, TaskConfig};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+#[derive(clap::Args)]
 pub struct RenderArgs {
+    /// Policy folder; without it the start posture is held still (needs --robot).
+    #[arg(long)]
     pub policy: Option<PathBuf>,
+    #[arg(long)]
     pub robot: Option<String>,
+    /// Start: posture:<name>, ksi, rsi (a random fall, settled), ...
+    #[arg(long, default_value = "posture:supine")]
     pub init: InitMode,
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    #[arg(long, default_value_t = 10.0)]
     pub seconds: f64,
+    #[arg(long, default_value_t = 12.5)]
     pub fps: f64,
+    #[arg(long, default_value_t = 480)]
     pub width: usize,
+    #[arg(long, default_value_t = 360)]
     pub height: usize,
+    /// Output video: .gif, or .mp4 (needs ffmpeg).
+    #[arg(long)]
     pub out: PathBuf,
+    /// Also write this many snapshots side by side into a PNG.
+    #[arg(long)]
     pub strip: Option<PathBuf>,
+    #[arg(long, default_value_t = 6)]
     pub strip_frames: usize,
+    /// Ground friction for every contact.
+    #[arg(long)]
     pub friction: Option<f64>,
 }
 
