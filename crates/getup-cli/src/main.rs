@@ -75,6 +75,18 @@ enum Command {
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
     },
+    /// Render every key posture of a robot, settled, side by side in one PNG.
+    #[cfg(feature = "render")]
+    Postures {
+        #[arg(long, default_value = "a1")]
+        robot: String,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 320)]
+        width: usize,
+        #[arg(long, default_value_t = 240)]
+        height: usize,
+    },
     /// Success rate of policies over seeded fallen starts never used in training (IV.E).
     Eval {
         /// Policy folders (a run's `policy/` or `best/`); give several for several seeds.
@@ -193,6 +205,17 @@ fn main() -> Result<()> {
                     .as_ref()
                     .map_or(String::new(), |s| format!(" and {}", s.display()))
             );
+            Ok(())
+        }
+        #[cfg(feature = "render")]
+        Command::Postures {
+            robot,
+            out,
+            width,
+            height,
+        } => {
+            let n = render::postures(&robot, &out, width, height)?;
+            println!("wrote {} ({n} postures)", out.display());
             Ok(())
         }
         Command::Plot {

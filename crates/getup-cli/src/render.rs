@@ -231,3 +231,22 @@ pub fn write_strip(path: &Path, frames: &[Frame], n: usize) -> Result<()> {
     enc.write_header()?.write_image_data(&rgb)?;
     Ok(())
 }
+
+/// `getup postures`: every key posture of a robot, settled on the ground, side by side in one
+/// PNG (the nodes of its contact transitional graph, in `robot.toml` order).
+pub fn postures(robot: &str, out: &Path, width: usize, height: usize) -> Result<usize> {
+    let robot = load_robot(robot)?;
+    let mut env = FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
+        .map_err(anyhow::Error::msg)?;
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    let mut frames = Vec::new();
+    for p in &robot.spec.postures {
+        env.reset_to_posture(&p.name, &mut obs)
+            .map_err(anyhow::Error::msg)?;
+        let mut camera =
+            Camera::new(env.world(), width, height, 0.0).map_err(anyhow::Error::msg)?;
+        frames.push(camera.render(env.world_mut()).map_err(anyhow::Error::msg)?);
+    }
+    write_strip(out, &frames, frames.len())?;
+    Ok(frames.len())
+}
