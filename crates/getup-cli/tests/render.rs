@@ -104,3 +104,29 @@ fn bad_render_requests_give_clear_errors() {
         "{err}"
     );
 }
+
+#[test]
+fn postures_picture_has_one_panel_per_key_posture() {
+    let path = std::env::temp_dir().join(format!("getup-postures-{}.png", std::process::id()));
+    let out = getup(&[
+        "postures",
+        "--robot",
+        "a1",
+        "--out",
+        path.to_str().unwrap(),
+        "--width",
+        "80",
+        "--height",
+        "60",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let info = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()))
+        .read_info()
+        .unwrap();
+    assert_eq!((info.info().width, info.info().height), (6 * 80, 60));
+    std::fs::remove_file(path).ok();
+}
