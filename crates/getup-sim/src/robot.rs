@@ -37,7 +37,7 @@ pub struct Robot {
     pub left_foot_body: Option<usize>,
     pub right_foot_body: Option<usize>,
     pub floor_geom: usize,
-    /// True for every body of the robot (everything but the world body).
+    /// Mass of the robot: the subtree of the base body (kg).
     pub total_mass: f64,
 }
 
