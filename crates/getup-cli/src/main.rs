@@ -33,13 +33,8 @@ enum Command {
     /// Run episodes of the task with a zero-action policy (holds the start posture) and report
     /// reward and success: a quick check that a robot and its key postures work.
     Rollout {
-        #[arg(long, default_value = "a1")]
-        robot: String,
-        /// ksi, ksi-a, ksi-b, rsi or posture:<name>
-        #[arg(long, default_value = "ksi")]
-        init: InitMode,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
+        #[command(flatten)]
+        start: StartArgs,
         #[arg(long, default_value_t = 3)]
         episodes: u64,
     },
@@ -107,8 +102,9 @@ enum Command {
     },
 }
 
+/// Which robot, how its episodes start, and the seed: shared by `rollout` and `train`.
 #[derive(clap::Args)]
-struct TrainArgs {
+struct StartArgs {
     #[arg(long, default_value = "a1")]
     robot: String,
     /// ksi, ksi-a, ksi-b, rsi or posture:<name>
@@ -116,6 +112,12 @@ struct TrainArgs {
     init: InitMode,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+}
+
+#[derive(clap::Args)]
+struct TrainArgs {
+    #[command(flatten)]
+    start: StartArgs,
     /// Output folder: config, learning curve, policy, checkpoint.
     #[arg(long)]
     out: PathBuf,
@@ -154,9 +156,9 @@ fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
                 .with_context(|| format!("{}: not a training config", path.display()))?
         }
         None => train::TrainConfig {
-            robot: args.robot.clone(),
-            init: args.init.clone(),
-            seed: args.seed,
+            robot: args.start.robot.clone(),
+            init: args.start.init.clone(),
+            seed: args.start.seed,
             samples_per_episode: 5000,
             checkpoint_every: 5,
             task: TaskConfig::default(),
@@ -189,12 +191,9 @@ pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Robots => robots(),
-        Command::Rollout {
-            robot,
-            init,
-            seed,
-            episodes,
-        } => rollout(&robot, init, seed, episodes),
+        Command::Rollout { start, episodes } => {
+            rollout(&start.robot, start.init, start.seed, episodes)
+        }
         #[cfg(feature = "render")]
         Command::Render(args) => {
             let n = render::render(&args)?;

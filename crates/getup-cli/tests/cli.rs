@@ -1,14 +1,7 @@
 //! The `getup` binary end to end: listing robots, clear errors, a tiny training run that resumes.
 
-use std::process::Command;
-
-fn getup(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_getup"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("getup runs")
-}
+mod common;
+use common::getup;
 
 #[test]
 fn robots_lists_a1_with_dof_mass_and_observation_size() {

@@ -1,15 +1,8 @@
 //! Rendering: frames show the robot, videos have the frame count their length asks for.
 #![cfg(feature = "render")]
 
-use std::process::Command;
-
-fn getup(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_getup"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("getup runs")
-}
+mod common;
+use common::getup;
 
 fn gif_frames(path: &std::path::Path) -> Vec<Vec<u8>> {
     let mut opts = gif::DecodeOptions::new();
