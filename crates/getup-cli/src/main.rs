@@ -37,6 +37,19 @@ enum Command {
         start: StartArgs,
         #[arg(long, default_value_t = 3)]
         episodes: u64,
+        /// Hold this key posture's joint angles instead of the start posture.
+        #[arg(long)]
+        hold: Option<String>,
+        /// Add Gaussian noise of this standard deviation to the held action before the tanh
+        /// squash, as SAC explores: how robust a posture is to exploration.
+        #[arg(long, default_value_t = 0.0)]
+        noise: f64,
+        /// Task settings as TOML (the [task] table of a run's config.toml).
+        #[arg(long)]
+        task: Option<PathBuf>,
+        /// Write the base position, roll, pitch and fastest body speed per policy step as CSV.
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
     /// Train a fall-recovery policy with SAC.
     Train(TrainArgs),
@@ -191,8 +204,26 @@ pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Robots => robots(),
-        Command::Rollout { start, episodes } => {
-            rollout(&start.robot, start.init, start.seed, episodes)
+        Command::Rollout {
+            start,
+            episodes,
+            hold,
+            noise,
+            task,
+            trace,
+        } => {
+            let task = match task {
+                None => TaskConfig::default(),
+                Some(path) => read_task_config(&path)?,
+            };
+            rollout(
+                &start,
+                &task,
+                episodes,
+                hold.as_deref(),
+                noise,
+                trace.as_deref(),
+            )
         }
         #[cfg(feature = "render")]
         Command::Render(args) => {
@@ -298,20 +329,96 @@ fn robots() -> Result<()> {
     Ok(())
 }
 
-fn rollout(robot: &str, init: InitMode, seed: u64, episodes: u64) -> Result<()> {
-    let robot = load_robot(robot)?;
-    let mut env = FallRecovery::new(robot.clone(), TaskConfig::default(), init)
+/// A task config from a TOML file: a whole run config (its [task] table is used) or the table alone.
+fn read_task_config(path: &std::path::Path) -> Result<TaskConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let value: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
+    let table = match value.get("task") {
+        Some(toml::Value::Table(t)) => t.clone(),
+        _ => value,
+    };
+    table
+        .try_into()
+        .with_context(|| format!("{}: not a task config", path.display()))
+}
+
+fn rollout(
+    start: &StartArgs,
+    task: &TaskConfig,
+    episodes: u64,
+    hold_posture: Option<&str>,
+    noise: f64,
+    trace: Option<&std::path::Path>,
+) -> Result<()> {
+    let mut trace_rows = String::from("episode,time,x,y,z,roll,pitch,max_speed,success\n");
+    use rand::SeedableRng;
+    use rand_distr::Distribution;
+    let robot = load_robot(&start.robot)?;
+    let held = match hold_posture {
+        None => None,
+        Some(name) => Some(
+            robot
+                .spec
+                .posture(name)
+                .with_context(|| {
+                    format!("--hold: robot `{}` has no posture `{name}`", start.robot)
+                })?
+                .joints
+                .clone(),
+        ),
+    };
+    let mut env = FallRecovery::new(robot.clone(), task.clone(), start.init.clone())
         .map_err(anyhow::Error::msg)?;
     let mut obs = vec![0.0; env.obs_dim()];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(start.seed);
+    let normal = rand_distr::Normal::new(0.0, noise.max(0.0)).context("--noise")?;
     for ep in 0..episodes {
-        env.reset(seed + ep, &mut obs);
+        env.reset(start.seed + ep, &mut obs);
         let start = env.start_posture().unwrap_or("random").to_string();
-        let hold = env.hold_action();
+        let hold = match &held {
+            None => env.hold_action(),
+            Some(q) => (0..q.len())
+                .map(|i| env.target_to_action(i, q[i]) as f32)
+                .collect(),
+        };
         let (mut ret, mut steps) = (0.0, 0);
+        let start_position = env.world().base_position();
+        let mut moved_first_second = 0.0;
         let success = loop {
-            let s = env.step(&hold, &mut obs);
+            let action: Vec<f32> = hold
+                .iter()
+                .map(|&a| {
+                    let u = (a as f64).clamp(-0.999, 0.999).atanh() + normal.sample(&mut rng);
+                    u.tanh() as f32
+                })
+                .collect();
+            let s = env.step(&action, &mut obs);
             ret += s.reward as f64;
             steps += 1;
+            if trace.is_some() {
+                let p = env.world().base_position();
+                let st = env.status();
+                trace_rows += &format!(
+                    "{ep},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
+                    steps as f64 / env.config().policy_hz,
+                    p[0],
+                    p[1],
+                    p[2],
+                    st.roll,
+                    st.pitch,
+                    env.world().max_speed(),
+                    s.success
+                );
+            }
+            if steps == env.config().policy_hz.round() as usize {
+                let p = env.world().base_position();
+                moved_first_second = (0..3)
+                    .map(|k| (p[k] - start_position[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+            }
             if s.done() {
                 if s.unstable {
                     println!("  (episode went unstable and was ended)");
@@ -321,9 +428,12 @@ fn rollout(robot: &str, init: InitMode, seed: u64, episodes: u64) -> Result<()> 
         };
         let st = env.status();
         println!(
-            "episode {ep}: start {start:<12} steps {steps} return {ret:7.2} final height {:.3} m success {success}",
+            "episode {ep}: start {start:<12} steps {steps} return {ret:7.2} base moved {moved_first_second:.3} m in the first second, final height {:.3} m success {success}",
             st.base_height
         );
+    }
+    if let Some(path) = trace {
+        std::fs::write(path, trace_rows).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

@@ -17,6 +17,50 @@ fn robots_lists_a1_with_dof_mass_and_observation_size() {
     assert_eq!(cols[3], "45");
     let mass: f64 = cols[2].parse().unwrap();
     assert!((mass - 12.78).abs() < 0.1, "{mass}");
+    let names: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "a1",
+            "b1",
+            "jueying_pro",
+            "sigmaban",
+            "spotmicro",
+            "valkyrie"
+        ]
+    );
+}
+
+#[test]
+fn holding_the_standing_targets_raises_a1_from_prone_but_not_from_supine() {
+    let run = |start: &str| {
+        let out = getup(&[
+            "rollout",
+            "--robot",
+            "a1",
+            "--init",
+            start,
+            "--hold",
+            "standing",
+            "--episodes",
+            "1",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    assert!(run("posture:prone").contains("success true"));
+    assert!(run("posture:supine").contains("success false"));
+    let out = getup(&["rollout", "--robot", "a1", "--hold", "handstand"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("handstand"), "{err}");
 }
 
 #[test]

@@ -19,8 +19,10 @@ use std::path::Path;
 pub struct LearnerConfig {
     /// Environments stepped in parallel.
     pub num_envs: usize,
-    /// Transitions collected with uniform random actions before learning starts.
+    /// Transitions collected before learning starts.
     pub warmup_steps: usize,
+    /// Warm-up actions: uniform random in [-1, 1] (true) or sampled from the untrained actor.
+    pub uniform_warmup: bool,
     /// Gradient updates per collected transition (update-to-data ratio).
     pub updates_per_step: f64,
     pub seed: u64,
@@ -35,6 +37,7 @@ impl Default for LearnerConfig {
         LearnerConfig {
             num_envs: 8,
             warmup_steps: 10_000,
+            uniform_warmup: true,
             updates_per_step: 0.25,
             seed: 0,
             round_steps: 16,
@@ -156,7 +159,8 @@ impl<E: Env> Learner<E> {
         let n = self.envs.len();
         while stats.transitions < transitions {
             let warm = (self.transitions as usize) < self.cfg.warmup_steps;
-            let mut sampler = (!warm).then(|| self.sac.sampler(self.rng.random()));
+            let uniform = warm && self.cfg.uniform_warmup;
+            let mut sampler = (!uniform).then(|| self.sac.sampler(self.rng.random()));
             let mut random = ChaCha8Rng::seed_from_u64(self.rng.random());
             let normalizer = self.normalizer.clone();
             let steps = self.cfg.round_steps;

@@ -43,6 +43,9 @@ pub struct SacConfig {
     /// Bounds of the policy's log-std (a smooth squash keeps it inside).
     pub log_std_min: f64,
     pub log_std_max: f64,
+    /// Rewards are multiplied by this before they reach the critic (the authors used 0.1);
+    /// returns are reported unscaled.
+    pub reward_scale: f64,
 }
 
 impl Default for SacConfig {
@@ -62,6 +65,7 @@ impl Default for SacConfig {
             },
             log_std_min: -5.0,
             log_std_max: 2.0,
+            reward_scale: 1.0,
         }
     }
 }
@@ -404,7 +408,9 @@ impl Sac {
             eps,
         );
         let next_q = self.target.min_q(next_obs, next_a) - next_logp.mul_scalar(alpha);
-        let reward = self.tensor(&b.reward, n, 1, &inner);
+        let reward = self
+            .tensor(&b.reward, n, 1, &inner)
+            .mul_scalar(self.cfg.reward_scale);
         let not_done = self.tensor(&b.terminal, n, 1, &inner).neg().add_scalar(1.0);
         let y = reward + not_done * next_q.mul_scalar(self.cfg.discount);
 

@@ -55,6 +55,7 @@ fn overlapped_collection_gives_the_same_run_as_serial() {
         let cfg = LearnerConfig {
             num_envs: 2,
             warmup_steps: 64,
+            uniform_warmup: false,
             updates_per_step: 0.5,
             seed: 4,
             round_steps: 8,

@@ -87,6 +87,8 @@ pub struct FallRecovery {
     start_posture: Option<String>,
     /// Target angle of each joint that the zero action maps onto.
     action_center: Vec<f64>,
+    /// Target angles of the actions -1 and +1 for each joint.
+    action_bounds: Vec<[f64; 2]>,
 }
 
 impl FallRecovery {
@@ -121,8 +123,21 @@ impl FallRecovery {
                     .collect()
             }
         };
+        let action_bounds = robot
+            .joints
+            .iter()
+            .zip(&action_center)
+            .map(|(j, &c)| {
+                let [lo, hi] = j.action_range;
+                match cfg.action_span {
+                    None => [lo, hi],
+                    Some(span) => [lo.max(c - span), hi.min(c + span)],
+                }
+            })
+            .collect();
         let world = World::new(robot, cfg.timestep());
         Ok(FallRecovery {
+            action_bounds,
             state_filter: Butterworth::new(
                 cfg.state_filter_order,
                 cfg.state_filter_hz,
@@ -205,7 +220,7 @@ impl FallRecovery {
     /// -1 -> lo, 0 -> the centre, +1 -> hi, linear on each side of the centre (see
     /// `TaskConfig::action_center_posture`).
     pub fn action_to_target(&self, joint: usize, a: f64) -> f64 {
-        let [lo, hi] = self.world.robot.joints[joint].action_range;
+        let [lo, hi] = self.action_bounds[joint];
         let c = self.action_center[joint];
         let a = a.clamp(-1.0, 1.0);
         if a < 0.0 {
@@ -217,7 +232,7 @@ impl FallRecovery {
 
     /// The inverse of [`Self::action_to_target`]: an angle in action space (clipped to [-1, 1]).
     pub fn target_to_action(&self, joint: usize, q: f64) -> f64 {
-        let [lo, hi] = self.world.robot.joints[joint].action_range;
+        let [lo, hi] = self.action_bounds[joint];
         let c = self.action_center[joint];
         let a = if q < c {
             (q - c) / (c - lo)

@@ -363,3 +363,33 @@ fn action_map_spans_each_range_and_centres_on_standing() {
             .contains("handstand")
     );
 }
+
+#[test]
+fn action_span_narrows_the_map_around_the_centre_inside_the_range() {
+    let span = 0.5;
+    let cfg = TaskConfig {
+        action_span: Some(span),
+        ..TaskConfig::default()
+    };
+    let e = FallRecovery::new(a1(), cfg, InitMode::Ksi).unwrap();
+    let standing = &e.robot().spec.posture("standing").unwrap().joints;
+    for (k, j) in e.robot().joints.iter().enumerate() {
+        let [lo, hi] = j.action_range;
+        let c = e.action_to_target(k, 0.0);
+        assert!((c - standing[k]).abs() < 1e-2 * (hi - lo));
+        assert!((e.action_to_target(k, 1.0) - hi.min(c + span)).abs() < 1e-12);
+        assert!((e.action_to_target(k, -1.0) - lo.max(c - span)).abs() < 1e-12);
+        let q = e.action_to_target(k, 0.4);
+        assert!((e.target_to_action(k, q) - 0.4).abs() < 1e-12);
+    }
+    let bad = TaskConfig {
+        action_span: Some(-1.0),
+        ..TaskConfig::default()
+    };
+    assert!(
+        FallRecovery::new(a1(), bad, InitMode::Ksi)
+            .err()
+            .unwrap()
+            .contains("action_span")
+    );
+}

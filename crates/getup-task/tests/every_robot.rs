@@ -1,0 +1,168 @@
+//! Every bundled robot (issue 4): it loads, weighs what its reference says, stands under PD,
+//! rests in each key posture, and is judged successful only when standing.
+
+use getup_rl::Env;
+use getup_sim::Robot;
+use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn robots_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
+}
+
+/// (name, Table I observation size) of the six robots of the paper.
+const PAPER_ROBOTS: [(&str, usize); 6] = [
+    ("spotmicro", 45),
+    ("jueying_pro", 45),
+    ("a1", 45),
+    ("b1", 45),
+    ("sigmaban", 57),
+    ("valkyrie", 67),
+];
+
+fn load(name: &str) -> Arc<Robot> {
+    Arc::new(Robot::load(&robots_dir().join(name)).unwrap_or_else(|e| panic!("{name}: {e}")))
+}
+
+fn env(robot: &Arc<Robot>, posture: &str) -> FallRecovery {
+    FallRecovery::new(
+        robot.clone(),
+        TaskConfig::default(),
+        InitMode::Posture(posture.into()),
+    )
+    .unwrap()
+}
+
+fn posture_action(e: &FallRecovery, name: &str) -> Vec<f32> {
+    let q = &e.robot().spec.posture(name).unwrap().joints;
+    (0..q.len())
+        .map(|k| e.target_to_action(k, q[k]) as f32)
+        .collect()
+}
+
+#[test]
+fn all_six_paper_robots_are_bundled_with_table_i_observations() {
+    let listed = getup_sim::list_robots();
+    for (name, size) in PAPER_ROBOTS {
+        assert!(
+            listed.iter().any(|n| n == name),
+            "{name} missing: {listed:?}"
+        );
+        let r = load(name);
+        assert_eq!(observation_size(&r), size, "{name}");
+    }
+}
+
+#[test]
+fn masses_are_within_10_percent_of_the_reference() {
+    for (name, _) in PAPER_ROBOTS {
+        let r = load(name);
+        let rel = (r.total_mass - r.spec.reference_mass).abs() / r.spec.reference_mass;
+        assert!(
+            rel < 0.10,
+            "{name}: {} kg vs {} kg",
+            r.total_mass,
+            r.spec.reference_mass
+        );
+    }
+}
+
+#[test]
+fn standing_holds_within_3_percent_for_5_s_on_the_feet_alone() {
+    for (name, _) in PAPER_ROBOTS {
+        let r = load(name);
+        let mut e = env(&r, "standing");
+        let mut obs = vec![0.0f32; e.obs_dim()];
+        e.reset(0, &mut obs);
+        let nominal = r.spec.base.nominal_height;
+        let a = posture_action(&e, "standing");
+        for step in 0..(5 * 25) {
+            let s = e.step(&a, &mut obs);
+            let st = e.status();
+            assert!(
+                (st.base_height - nominal).abs() < 0.03 * nominal,
+                "{name} step {step}: height {} vs nominal {nominal}",
+                st.base_height
+            );
+            assert!(
+                st.only_feet_touch && s.success && !s.unstable,
+                "{name} step {step}: {st:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_key_posture_is_stationary_and_only_standing_succeeds() {
+    for (name, _) in PAPER_ROBOTS {
+        let r = load(name);
+        for p in &r.spec.postures {
+            let mut e = env(&r, &p.name);
+            let mut obs = vec![0.0f32; e.obs_dim()];
+            e.reset(0, &mut obs);
+            let start = e.world().base_position();
+            let a = e.hold_action();
+            let mut last = Default::default();
+            for _ in 0..25 {
+                last = e.step(&a, &mut obs);
+            }
+            let end = e.world().base_position();
+            let moved = (0..3)
+                .map(|k| (end[k] - start[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let speed = e.world().max_speed();
+            let scale = r.spec.base.nominal_height;
+            assert!(
+                moved < 0.07 * scale,
+                "{name} {}: base moved {moved:.3} m in 1 s",
+                p.name
+            );
+            assert!(speed < 0.1, "{name} {}: still moving at {speed}", p.name);
+            let s: getup_rl::Step = last;
+            assert_eq!(
+                s.success,
+                p.name == "standing",
+                "{name} {}: {:?}",
+                p.name,
+                e.status()
+            );
+        }
+    }
+}
+
+#[test]
+fn humanoids_have_the_graph_of_issue_4() {
+    for name in ["sigmaban", "valkyrie"] {
+        let r = load(name);
+        for p in [
+            "supine",
+            "prone",
+            "left_side",
+            "right_side",
+            "sitting",
+            "kneeling",
+            "squatting",
+            "standing",
+        ] {
+            assert!(r.spec.posture(p).is_some(), "{name}: no posture {p}");
+        }
+        assert_eq!(r.spec.initial_states.ksi_a, ["standing", "kneeling"]);
+        assert!(r.spec.reward.head_height.is_some() && r.spec.reward.torso_pose.is_some());
+        assert!(r.spec.reward.left_foot_placement.is_some());
+        let total: f64 = r
+            .spec
+            .reward
+            .rbf_terms()
+            .iter()
+            .map(|t| t.1.weight)
+            .sum::<f64>()
+            + r.spec
+                .reward
+                .body_contact
+                .as_ref()
+                .map_or(0.0, |c| c.weight);
+        assert!((total - 1.0).abs() < 1e-4, "{name}: weights sum to {total}");
+    }
+}
