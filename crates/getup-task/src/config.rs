@@ -38,10 +38,11 @@ pub struct TaskConfig {
     /// every range (for A1 the middle of the thigh range points the legs backwards).
     /// None: the middle of each range.
     pub action_center_posture: Option<String>,
-    /// If set, one action unit reaches at most this far (rad) from the centre on either side,
-    /// inside the joint's range: a narrower map, so exploration noise moves the joints less.
-    /// None: the whole range.
-    pub action_span: Option<f64>,
+    /// If set, the map is cubic on each side of the centre with this slope there (rad per action
+    /// unit), still reaching both ends of the range: exploration noise around the centre posture
+    /// moves the joints by this much instead of by the whole half-range (see `JointActionMap`).
+    /// None: linear on each side.
+    pub action_center_slope: Option<f64>,
 }
 
 impl Default for TaskConfig {
@@ -62,7 +63,7 @@ impl Default for TaskConfig {
             rsi_settle_seconds: 0.0,
             rsi_max_tries: 1000,
             action_center_posture: Some("standing".into()),
-            action_span: None,
+            action_center_slope: None,
         }
     }
 }
@@ -99,10 +100,10 @@ impl TaskConfig {
                 return Err(format!("{name} ({hz}) must lie in (0, pd_hz/2)"));
             }
         }
-        if let Some(span) = self.action_span
-            && !(span > 0.0)
+        if let Some(slope) = self.action_center_slope
+            && !(slope > 0.0)
         {
-            return Err(format!("action_span ({span}) must be > 0"));
+            return Err(format!("action_center_slope ({slope}) must be > 0"));
         }
         if self.episode_seconds <= 0.0 {
             return Err("episode_seconds must be > 0".into());

@@ -16,6 +16,7 @@
 //!
 //! Reward: Table IV/V terms from the robot spec (see `reward`). Episode: 10 s, then truncated.
 
+use crate::action_map::JointActionMap;
 use crate::config::TaskConfig;
 use crate::filter::Butterworth;
 use crate::init::InitMode;
@@ -85,10 +86,8 @@ pub struct FallRecovery {
     last_reward: RewardTerms,
     /// Name of the key posture the episode started from (None for RSI).
     start_posture: Option<String>,
-    /// Target angle of each joint that the zero action maps onto.
-    action_center: Vec<f64>,
-    /// Target angles of the actions -1 and +1 for each joint.
-    action_bounds: Vec<[f64; 2]>,
+    /// Action to PD target, per joint.
+    action_maps: Vec<JointActionMap>,
 }
 
 impl FallRecovery {
@@ -97,7 +96,7 @@ impl FallRecovery {
         init.check(&robot.spec)?;
         let layout = ObsLayout::of(&robot);
         let n = robot.dof();
-        let action_center = match &cfg.action_center_posture {
+        let action_center: Vec<f64> = match &cfg.action_center_posture {
             None => robot
                 .joints
                 .iter()
@@ -123,21 +122,20 @@ impl FallRecovery {
                     .collect()
             }
         };
-        let action_bounds = robot
+        let action_maps = robot
             .joints
             .iter()
             .zip(&action_center)
-            .map(|(j, &c)| {
-                let [lo, hi] = j.action_range;
-                match cfg.action_span {
-                    None => [lo, hi],
-                    Some(span) => [lo.max(c - span), hi.min(c + span)],
-                }
+            .map(|(j, &center)| JointActionMap {
+                lo: j.action_range[0],
+                center,
+                hi: j.action_range[1],
+                center_slope: cfg.action_center_slope,
             })
             .collect();
         let world = World::new(robot, cfg.timestep());
         Ok(FallRecovery {
-            action_bounds,
+            action_maps,
             state_filter: Butterworth::new(
                 cfg.state_filter_order,
                 cfg.state_filter_hz,
@@ -157,7 +155,6 @@ impl FallRecovery {
             steps: 0,
             last_reward: RewardTerms::default(),
             start_posture: None,
-            action_center,
             world,
             cfg,
             init,
@@ -217,29 +214,15 @@ impl FallRecovery {
     }
 
     /// Maps an action in (-1, 1) onto the joint's action range [lo, hi] as a target angle:
-    /// -1 -> lo, 0 -> the centre, +1 -> hi, linear on each side of the centre (see
-    /// `TaskConfig::action_center_posture`).
+    /// -1 -> lo, 0 -> the centre, +1 -> hi (see `TaskConfig::action_center_posture` and
+    /// `TaskConfig::action_center_slope`).
     pub fn action_to_target(&self, joint: usize, a: f64) -> f64 {
-        let [lo, hi] = self.action_bounds[joint];
-        let c = self.action_center[joint];
-        let a = a.clamp(-1.0, 1.0);
-        if a < 0.0 {
-            c + a * (c - lo)
-        } else {
-            c + a * (hi - c)
-        }
+        self.action_maps[joint].to_target(a)
     }
 
     /// The inverse of [`Self::action_to_target`]: an angle in action space (clipped to [-1, 1]).
     pub fn target_to_action(&self, joint: usize, q: f64) -> f64 {
-        let [lo, hi] = self.action_bounds[joint];
-        let c = self.action_center[joint];
-        let a = if q < c {
-            (q - c) / (c - lo)
-        } else {
-            (q - c) / (hi - c)
-        };
-        a.clamp(-1.0, 1.0)
+        self.action_maps[joint].to_action(q)
     }
 
     /// Writes the unfiltered observation of the current state into `self.raw`.

@@ -1,12 +1,14 @@
 //! The fall-recovery task of the paper: observations (Table I), filters, rewards (Tables IV-V),
 //! initial states (KSI, RSI, KSI-A/B) and success (IV.E), as an environment for `getup-rl`.
 
+pub mod action_map;
 pub mod config;
 pub mod env;
 pub mod filter;
 pub mod init;
 pub mod reward;
 
+pub use action_map::JointActionMap;
 pub use config::TaskConfig;
 pub use env::{FallRecovery, ObsLayout, Status, observation_size};
 pub use init::InitMode;

@@ -365,10 +365,10 @@ fn action_map_spans_each_range_and_centres_on_standing() {
 }
 
 #[test]
-fn action_span_narrows_the_map_around_the_centre_inside_the_range() {
-    let span = 0.5;
+fn action_center_slope_keeps_the_range_and_sets_the_slope_at_standing() {
+    let slope = 0.5;
     let cfg = TaskConfig {
-        action_span: Some(span),
+        action_center_slope: Some(slope),
         ..TaskConfig::default()
     };
     let e = FallRecovery::new(a1(), cfg, InitMode::Ksi).unwrap();
@@ -377,19 +377,25 @@ fn action_span_narrows_the_map_around_the_centre_inside_the_range() {
         let [lo, hi] = j.action_range;
         let c = e.action_to_target(k, 0.0);
         assert!((c - standing[k]).abs() < 1e-2 * (hi - lo));
-        assert!((e.action_to_target(k, 1.0) - hi.min(c + span)).abs() < 1e-12);
-        assert!((e.action_to_target(k, -1.0) - lo.max(c - span)).abs() < 1e-12);
+        assert!((e.action_to_target(k, 1.0) - hi).abs() < 1e-12);
+        assert!((e.action_to_target(k, -1.0) - lo).abs() < 1e-12);
+        let h = 1e-6;
+        let measured = (e.action_to_target(k, h) - e.action_to_target(k, -h)) / (2.0 * h);
+        assert!(
+            (measured - slope).abs() < 1e-3,
+            "joint {k}: slope {measured}"
+        );
         let q = e.action_to_target(k, 0.4);
-        assert!((e.target_to_action(k, q) - 0.4).abs() < 1e-12);
+        assert!((e.target_to_action(k, q) - 0.4).abs() < 1e-9);
     }
     let bad = TaskConfig {
-        action_span: Some(-1.0),
+        action_center_slope: Some(-1.0),
         ..TaskConfig::default()
     };
     assert!(
         FallRecovery::new(a1(), bad, InitMode::Ksi)
             .err()
             .unwrap()
-            .contains("action_span")
+            .contains("action_center_slope")
     );
 }
