@@ -1,16 +1,32 @@
 //! `getup eval`: success rate sr = n_s / n_t (IV.E) of one or more policies over a fixed,
 //! seeded set of fallen starts that training never uses, judged at the end of a 10 s episode,
-//! with the time to the first success.
+//! with the time to the first success. The same runs, under changed conditions (terrain,
+//! friction, pushes), make the robustness sweeps.
 
 use crate::load_robot;
 use anyhow::{Context, Result, bail};
 use getup_rl::{Env, Policy};
-use getup_task::{FallRecovery, InitMode, TaskConfig};
+use getup_sim::{Robot, Terrain, find_robot};
+use getup_task::{FallRecovery, InitMode, Push, TaskConfig};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Evaluation starts are seeded from here on; training seeds stay far below.
 pub const EVAL_SEED_BASE: u64 = 1_000_000_000;
+
+/// Evaluation starts from RSI poses dropped and left to settle this long (s) before the episode,
+/// so every start is a robot lying still on the ground.
+pub const FALLEN_SETTLE_SECONDS: f64 = 2.0;
+
+/// Uneven ground (IV.E.1): slopes of this width (m) over a square of this half side (m).
+pub const SLOPE_WIDTH: f64 = 0.1;
+pub const TERRAIN_HALF_EXTENT: f64 = 4.0;
+
+/// Pushes (IV.E.3): sideways for this long (s), this far into the episode (s), when a
+/// recovering robot is usually up.
+pub const PUSH_SECONDS: f64 = 0.2;
+pub const PUSH_AT_SECONDS: f64 = 5.0;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunResult {
@@ -22,35 +38,77 @@ pub struct RunResult {
     pub first_success_s: Option<f64>,
     pub final_height: f64,
     pub episode_return: f64,
+    /// With a push: whether the robot stood when the push began, and whether it then fell
+    /// (lost the success criterion) before the end.
+    pub standing_at_push: Option<bool>,
+    pub fell_after_push: Option<bool>,
 }
 
 #[derive(Debug, Clone, Serialize)]
 pub struct EvalSummary {
     pub robot: String,
     pub init: String,
+    pub conditions: Conditions,
     pub runs: usize,
     pub successes: usize,
     pub success_rate: f64,
     pub mean_first_success_s: Option<f64>,
+    /// With a push: the share of runs standing at the push that fell.
+    pub fall_rate: Option<f64>,
     pub results: Vec<RunResult>,
 }
 
-/// Settings of an evaluation episode; `task` may carry robustness changes.
+/// What differs from training in an evaluation.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Conditions {
+    /// Ground friction coefficient for every contact (training: 1.0).
+    pub friction: Option<f64>,
+    /// Ruggedness lambda = h / l of sloped ground; each run draws its own terrain.
+    pub ruggedness: Option<f64>,
+    /// Sideways push on the base, impulse per robot mass (N s / kg).
+    pub push_impulse_per_kg: Option<f64>,
+}
+
 #[derive(Debug, Clone)]
 pub struct EvalSetup {
     pub init: InitMode,
-    pub task: TaskConfig,
-    /// Applied to the world after each reset (terrain, friction, pushes, ...).
-    pub friction: Option<f64>,
+    pub conditions: Conditions,
 }
 
-/// The robot named in a policy's header.
-pub fn policy_robot(dir: &Path) -> Result<String> {
+/// A policy folder with the robot and task settings its header records.
+#[derive(Debug, Clone)]
+pub struct PolicyInfo {
+    pub path: PathBuf,
+    pub robot: String,
+    pub task: TaskConfig,
+}
+
+pub fn policy_info(dir: &Path) -> Result<PolicyInfo> {
     let meta = getup_rl::checkpoint::read_meta(dir).map_err(anyhow::Error::msg)?;
-    meta.task["robot"]
+    let robot = meta.task["robot"]
         .as_str()
         .map(String::from)
-        .with_context(|| format!("{}: header names no robot", dir.display()))
+        .with_context(|| format!("{}: header names no robot", dir.display()))?;
+    let task = match meta.task.get("task") {
+        Some(t) => serde_json::from_value(t.clone()).with_context(|| {
+            format!("{}: header's task settings are not readable", dir.display())
+        })?,
+        None => TaskConfig::default(),
+    };
+    Ok(PolicyInfo {
+        path: dir.to_path_buf(),
+        robot,
+        task,
+    })
+}
+
+/// The task a policy was trained on, set up for evaluation from `init`: RSI starts settle first.
+pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
+    let mut task = policy_task.clone();
+    if *init == InitMode::Rsi {
+        task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
+    }
+    task
 }
 
 /// Runs `runs` episodes of each policy from the same seeded starts, in parallel.
@@ -59,43 +117,40 @@ pub fn evaluate_policies(
     runs: usize,
     setup: &EvalSetup,
 ) -> Result<EvalSummary> {
-    let robot_name = policy_robot(&policies[0])?;
-    for p in policies {
-        let r = policy_robot(p)?;
-        if r != robot_name {
+    if policies.is_empty() {
+        bail!("no policy given");
+    }
+    let infos: Vec<PolicyInfo> = policies
+        .iter()
+        .map(|p| policy_info(p))
+        .collect::<Result<_>>()?;
+    let robot_name = infos[0].robot.clone();
+    for info in &infos {
+        if info.robot != robot_name {
             bail!(
-                "{}: policy is for robot `{r}`, the first policy for `{robot_name}`",
-                p.display()
+                "{}: policy is for robot `{}`, the first policy for `{robot_name}`",
+                info.path.display(),
+                info.robot
             );
         }
     }
-    let robot = load_robot(&robot_name)?;
-    let jobs: Vec<(PathBuf, u64)> = policies
-        .iter()
-        .flat_map(|p| (0..runs as u64).map(move |i| (p.clone(), EVAL_SEED_BASE + i)))
+    let flat = load_robot(&robot_name)?;
+    let jobs: Vec<(usize, u64)> = (0..infos.len())
+        .flat_map(|p| (0..runs as u64).map(move |i| (p, EVAL_SEED_BASE + i)))
         .collect();
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(jobs.len().max(1));
-    let chunk = jobs.len().div_ceil(threads);
+    let chunk = jobs.len().div_ceil(threads).max(1);
     let results: Vec<Result<Vec<RunResult>>> = std::thread::scope(|scope| {
         let handles: Vec<_> = jobs
-            .chunks(chunk.max(1))
+            .chunks(chunk)
             .map(|part| {
-                let robot = robot.clone();
+                let (infos, flat) = (&infos, flat.clone());
                 scope.spawn(move || -> Result<Vec<RunResult>> {
-                    let mut env = FallRecovery::new(robot, setup.task.clone(), setup.init.clone())
-                        .map_err(anyhow::Error::msg)?;
                     let mut out = Vec::new();
-                    let mut loaded: Option<(PathBuf, Policy)> = None;
-                    for (path, seed) in part {
-                        if loaded.as_ref().map(|(p, _)| p != path).unwrap_or(true) {
-                            let pol = Policy::load(path, Some((env.obs_dim(), env.act_dim())))
-                                .map_err(anyhow::Error::msg)?;
-                            loaded = Some((path.clone(), pol));
-                        }
-                        let policy = &mut loaded.as_mut().unwrap().1;
-                        out.push(run_episode(&mut env, policy, path, *seed, setup));
+                    for &(p, seed) in part {
+                        out.push(run_episode(&infos[p], &flat, seed, setup)?);
                     }
                     Ok(out)
                 })
@@ -112,61 +167,96 @@ pub fn evaluate_policies(
     }
     let successes = all.iter().filter(|r| r.success).count();
     let firsts: Vec<f64> = all.iter().filter_map(|r| r.first_success_s).collect();
+    let up: Vec<&RunResult> = all
+        .iter()
+        .filter(|r| r.standing_at_push == Some(true))
+        .collect();
+    let fall_rate = setup.conditions.push_impulse_per_kg.map(|_| {
+        up.iter()
+            .filter(|r| r.fell_after_push == Some(true))
+            .count() as f64
+            / up.len().max(1) as f64
+    });
     Ok(EvalSummary {
         robot: robot_name,
         init: setup.init.to_string(),
+        conditions: setup.conditions,
         runs: all.len(),
         successes,
         success_rate: successes as f64 / all.len().max(1) as f64,
         mean_first_success_s: (!firsts.is_empty())
             .then(|| firsts.iter().sum::<f64>() / firsts.len() as f64),
+        fall_rate,
         results: all,
     })
 }
 
+/// The robot for one run: on flat ground, or on this run's own terrain.
+fn robot_for_run(flat: &Arc<Robot>, conditions: &Conditions, seed: u64) -> Result<Arc<Robot>> {
+    match conditions.ruggedness {
+        Some(lambda) if lambda > 0.0 => {
+            let terrain = Terrain::slopes(lambda, SLOPE_WIDTH, TERRAIN_HALF_EXTENT, seed);
+            let path = find_robot(flat.name())?;
+            Ok(Arc::new(Robot::load_on(&path, Some(&terrain))?))
+        }
+        _ => Ok(flat.clone()),
+    }
+}
+
 fn run_episode(
-    env: &mut FallRecovery,
-    policy: &mut Policy,
-    path: &Path,
+    info: &PolicyInfo,
+    flat: &Arc<Robot>,
     seed: u64,
     setup: &EvalSetup,
-) -> RunResult {
-    if let Some(mu) = setup.friction {
+) -> Result<RunResult> {
+    let robot = robot_for_run(flat, &setup.conditions, seed)?;
+    let task = eval_task(&info.task, &setup.init);
+    let mut env = FallRecovery::new(robot.clone(), task.clone(), setup.init.clone())
+        .map_err(anyhow::Error::msg)?;
+    let mut policy = Policy::load(&info.path, Some((env.obs_dim(), env.act_dim())))
+        .map_err(anyhow::Error::msg)?;
+    if let Some(mu) = setup.conditions.friction {
         env.world_mut().set_friction(mu);
     }
+    let push = setup
+        .conditions
+        .push_impulse_per_kg
+        .map(|j| Push::sideways(j, robot.total_mass, PUSH_AT_SECONDS, PUSH_SECONDS));
+    env.set_push(push);
     let mut obs = vec![0.0f32; env.obs_dim()];
     env.reset(seed, &mut obs);
     let start = env.start_posture().unwrap_or("random fall").to_string();
-    let dt = 1.0 / setup.task.policy_hz;
-    let (mut ret, mut first, mut last) = (0.0, None, Default::default());
+    let dt = 1.0 / task.policy_hz;
+    let push_step = push.map(|p| (p.start_seconds / dt).round() as usize);
+    let (mut ret, mut first, mut last) = (0.0, None, getup_rl::Step::default());
+    let (mut standing_at_push, mut fell) = (None, false);
     for k in 0.. {
+        if Some(k) == push_step {
+            standing_at_push = Some(last.success);
+        }
         let a = policy.act(&obs);
-        let s: getup_rl::Step = env.step(&a, &mut obs);
+        let s = env.step(&a, &mut obs);
         ret += s.reward as f64;
         if s.success && first.is_none() {
             first = Some((k + 1) as f64 * dt);
+        }
+        if standing_at_push == Some(true) && !s.success {
+            fell = true;
         }
         last = s;
         if s.done() {
             break;
         }
     }
-    RunResult {
-        policy: path.display().to_string(),
+    Ok(RunResult {
+        policy: info.path.display().to_string(),
         start_seed: seed,
         start,
         success: last.success && !last.unstable,
         first_success_s: first,
         final_height: env.status().base_height,
         episode_return: ret,
-    }
-}
-
-/// The task config for evaluating from fallen starts: RSI poses are dropped and left to
-/// settle before the episode, so every start is a robot lying still on the ground.
-pub fn fallen_task() -> TaskConfig {
-    TaskConfig {
-        rsi_settle_seconds: 2.0,
-        ..TaskConfig::default()
-    }
+        standing_at_push,
+        fell_after_push: standing_at_push.map(|up| up && fell),
+    })
 }

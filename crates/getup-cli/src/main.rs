@@ -8,11 +8,13 @@ use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod analyze;
 mod bench;
 mod eval;
 mod plot;
 #[cfg(feature = "render")]
 mod render;
+mod robustness;
 mod train;
 
 #[derive(Parser)]
@@ -109,9 +111,47 @@ enum Command {
         /// Ground friction coefficient for every contact (training uses 1.0).
         #[arg(long)]
         friction: Option<f64>,
+        /// Uneven ground: ruggedness h/l of 0.1 m wide slopes (each run its own terrain).
+        #[arg(long)]
+        ruggedness: Option<f64>,
+        /// A sideways push 5 s into each run, 0.2 s long, of this impulse per mass (N s/kg).
+        #[arg(long)]
+        push: Option<f64>,
         /// Write per-run results and the summary as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+    },
+    /// Contact sequence, recovery phases and joint torque/velocity/power of a policy's runs
+    /// (IV.C-D, IV.F): PNG plots, CSV, JSON and a markdown table.
+    Analyze {
+        #[arg(long)]
+        policy: PathBuf,
+        #[arg(long, default_value_t = 10)]
+        runs: usize,
+        #[arg(long, default_value = "rsi")]
+        init: InitMode,
+        /// Output folder (default: `analysis/` beside the policy folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Success rate against uneven terrain, friction or pushes (IV.E, Fig. 10): CSV, JSON, PNG.
+    Robustness {
+        /// Policy folders (one per seed).
+        #[arg(long, required = true, num_args = 1..)]
+        policy: Vec<PathBuf>,
+        #[arg(long, value_enum)]
+        sweep: robustness::Sweep,
+        /// Values to evaluate (default: the paper's range for the sweep).
+        #[arg(long, num_args = 1..)]
+        values: Vec<f64>,
+        /// Runs per policy and value.
+        #[arg(long, default_value_t = 10)]
+        runs: usize,
+        #[arg(long, default_value = "rsi")]
+        init: InitMode,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -257,17 +297,59 @@ fn main() -> Result<()> {
             title,
         } => train::plot_runs(&curves, &labels, &x, &y, &out, &title),
         Command::Bench { robots, seconds } => bench::bench(&robots, seconds),
+        Command::Analyze {
+            policy,
+            runs,
+            init,
+            out,
+        } => {
+            let out = out.unwrap_or_else(|| analyze::default_out(&policy));
+            analyze::analyze(&policy, &init, runs.max(1), &out)
+        }
+        Command::Robustness {
+            policy,
+            sweep,
+            values,
+            runs,
+            init,
+            out,
+        } => {
+            let values = if values.is_empty() {
+                sweep.default_values()
+            } else {
+                values
+            };
+            let points = robustness::sweep(&policy, runs, &init, sweep, &values, &out)?;
+            for p in &points {
+                println!(
+                    "{sweep:?} {:>5}: success {:5.1} %{}",
+                    p.value,
+                    100.0 * p.success_rate,
+                    p.fall_rate.map_or(String::new(), |f| format!(
+                        ", fell after the push {:5.1} %",
+                        100.0 * f
+                    ))
+                );
+            }
+            println!("wrote {}", out.display());
+            Ok(())
+        }
         Command::Eval {
             policy,
             runs,
             init,
             friction,
+            ruggedness,
+            push,
             json,
         } => {
             let setup = eval::EvalSetup {
                 init,
-                task: eval::fallen_task(),
-                friction,
+                conditions: eval::Conditions {
+                    friction,
+                    ruggedness,
+                    push_impulse_per_kg: push,
+                },
             };
             let summary = eval::evaluate_policies(&policy, runs, &setup)?;
             for r in &summary.results {

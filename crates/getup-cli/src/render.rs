@@ -59,9 +59,14 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
             args.out.display()
         );
     }
+    let info = args
+        .policy
+        .as_ref()
+        .map(|p| crate::eval::policy_info(p))
+        .transpose()?;
     let robot_name = match (&args.policy, &args.robot) {
         (Some(p), r) => {
-            let from_policy = crate::eval::policy_robot(p)?;
+            let from_policy = info.as_ref().expect("policy read").robot.clone();
             if let Some(r) = r {
                 if *r != from_policy {
                     bail!(
@@ -76,11 +81,11 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
         (None, None) => bail!("give --policy (or --robot to render the start posture held still)"),
     };
     let robot = load_robot(&robot_name)?;
-    let task = if args.init == InitMode::Rsi {
-        crate::eval::fallen_task()
-    } else {
-        TaskConfig::default()
-    };
+    // A policy acts in the task it was trained on (its action map, filters, rates).
+    let trained = info
+        .as_ref()
+        .map_or_else(TaskConfig::default, |i| i.task.clone());
+    let task = crate::eval::eval_task(&trained, &args.init);
     let mut env =
         FallRecovery::new(robot, task.clone(), args.init.clone()).map_err(anyhow::Error::msg)?;
     let mut policy = match &args.policy {

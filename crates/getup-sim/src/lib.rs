@@ -7,10 +7,12 @@ pub mod math;
 pub mod render;
 pub mod robot;
 pub mod spec;
+pub mod terrain;
 pub mod world;
 
 pub use error::{Result, SimError};
 pub use mujoco_rs;
 pub use robot::{Robot, find_robot, list_robots, robots_dir};
 pub use spec::RobotSpec;
+pub use terrain::Terrain;
 pub use world::{StepHealth, World};

@@ -2,6 +2,7 @@
 
 use crate::error::{Result, SimError};
 use crate::spec::RobotSpec;
+use crate::terrain::Terrain;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_editing::MjtBuiltin;
 use std::path::{Path, PathBuf};
@@ -37,16 +38,25 @@ pub struct Robot {
     pub left_foot_body: Option<usize>,
     pub right_foot_body: Option<usize>,
     pub floor_geom: usize,
+    /// The uneven ground the robot was loaded on, if any.
+    pub terrain: Option<Terrain>,
     /// Mass of the robot: the subtree of the base body (kg).
     pub total_mass: f64,
 }
 
 /// Name of the ground geom getup adds to every scene.
 pub const FLOOR: &str = "floor";
+/// Name of the heightfield (asset and geom) of uneven ground.
+const TERRAIN: &str = "getup_terrain";
 
 impl Robot {
     /// Loads `robot.toml` (or a folder holding one) and its model, checking one against the other.
     pub fn load(path: &Path) -> Result<Robot> {
+        Self::load_on(path, None)
+    }
+
+    /// As [`Robot::load`], on uneven ground: the floor is the terrain's heightfield.
+    pub fn load_on(path: &Path, terrain: Option<&Terrain>) -> Result<Robot> {
         let spec_path = if path.is_dir() {
             path.join("robot.toml")
         } else {
@@ -64,8 +74,11 @@ impl Robot {
                 format!("model file {} does not exist", model_path.display()),
             ));
         }
-        let model = compile_scene(&model_path)?;
-        Self::index(spec, spec_path, model_path, model)
+        let terrain = terrain.filter(|t| !t.is_flat()).cloned();
+        let model = compile_scene(&model_path, terrain.as_ref())?;
+        let mut robot = Self::index(spec, spec_path, model_path, model)?;
+        robot.terrain = terrain;
+        Ok(robot)
     }
 
     fn index(
@@ -231,6 +244,7 @@ impl Robot {
             left_foot_body,
             right_foot_body,
             floor_geom,
+            terrain: None,
             total_mass,
         })
     }
@@ -256,7 +270,7 @@ impl Robot {
 }
 
 /// Compiles the robot's MJCF with getup's ground and light added.
-fn compile_scene(model_path: &Path) -> Result<MjModel> {
+fn compile_scene(model_path: &Path, terrain: Option<&Terrain>) -> Result<MjModel> {
     let model_err = |message: String| SimError::Model {
         file: model_path.to_path_buf(),
         message,
@@ -287,7 +301,33 @@ fn compile_scene(model_path: &Path) -> Result<MjModel> {
         .with_texrepeat([4.0, 4.0])
         .with_texuniform(true);
     floor_material.set_texture(MjtTextureRoleBase::mjTEXROLE_RGB, "getup_grid");
+    if let Some(t) = terrain {
+        // MuJoCo stores heights normalised to [0, 1] and scales them by the elevation size.
+        let top = t.max_height();
+        let normalised: Vec<f32> = t.heights.iter().map(|h| (h / top) as f32).collect();
+        let hfield = spec
+            .add_hfield()
+            .with_size([t.half_extent, t.half_extent, top, 0.05])
+            .with_nrow(t.n as i32)
+            .with_ncol(t.n as i32);
+        hfield.set_userdata(normalised);
+        hfield
+            .set_name(TERRAIN)
+            .map_err(|e| model_err(e.to_string()))?;
+    }
     let world = spec.world_body_mut();
+    if terrain.is_some() {
+        // The slopes lie on the floor plane: heights start at 0, so the plane is never above them.
+        world
+            .add_geom()
+            .with_type(MjtGeomBase::mjGEOM_HFIELD)
+            .with_hfieldname(TERRAIN)
+            .with_material("getup_floor")
+            .with_solref([0.005, 1.0])
+            .with_friction([1.0, 0.005, 0.0001])
+            .set_name(TERRAIN)
+            .map_err(|e| model_err(e.to_string()))?;
+    }
     world
         .add_geom()
         .with_type(MjtGeomBase::mjGEOM_PLANE)

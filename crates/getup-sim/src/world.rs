@@ -75,8 +75,37 @@ impl World {
         self.refresh_contacts();
     }
 
-    /// Signed distance from the robot's lowest point to the ground (m), by MuJoCo's geom distance.
+    /// Signed distance from the robot's lowest point to the ground (m), by MuJoCo's geom distance
+    /// to the floor plane; on uneven ground less the highest terrain point near the robot
+    /// (MuJoCo has no geom distance to a heightfield), so a robot lifted to a clearance drops at
+    /// most the terrain's relief onto it.
     pub fn ground_clearance(&mut self) -> f64 {
+        let plane = self.plane_clearance();
+        match &self.robot.terrain {
+            None => plane,
+            Some(t) => {
+                let xpos = self.data.geom_xpos();
+                let ngeom = self.robot.model.ngeom() as usize;
+                let body_of = self.robot.model.geom_bodyid();
+                let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+                for g in (0..ngeom).filter(|&g| body_of[g] != 0) {
+                    for k in 0..2 {
+                        lo[k] = lo[k].min(xpos[g][k]);
+                        hi[k] = hi[k].max(xpos[g][k]);
+                    }
+                }
+                // Geom centres bound the robot to within a link's size: pad by 0.2 m.
+                let margin = 0.2;
+                plane
+                    - t.max_height_within(
+                        [lo[0] - margin, lo[1] - margin],
+                        [hi[0] + margin, hi[1] + margin],
+                    )
+            }
+        }
+    }
+
+    fn plane_clearance(&mut self) -> f64 {
         let floor = self.robot.floor_geom;
         let ngeom = self.robot.model.ngeom() as usize;
         let mut lowest = f64::INFINITY;
@@ -107,11 +136,10 @@ impl World {
     pub fn self_collides(&mut self) -> bool {
         self.data.kinematics();
         self.data.collision();
-        let floor = self.robot.floor_geom as i32;
-        self.data
-            .contact()
-            .iter()
-            .any(|c| c.geom1 != floor && c.geom2 != floor && c.dist < 0.0)
+        let body_of = self.robot.model.geom_bodyid();
+        self.data.contact().iter().any(|c| {
+            body_of[c.geom1 as usize] != 0 && body_of[c.geom2 as usize] != 0 && c.dist < 0.0
+        })
     }
 
     /// One physics step with PD torques toward `targets` (spec joint order):
@@ -150,20 +178,19 @@ impl World {
     /// Recomputes which bodies touch the ground from MuJoCo's contact list.
     pub fn refresh_contacts(&mut self) {
         self.ground_contact.iter_mut().for_each(|c| *c = false);
-        let floor = self.robot.floor_geom as i32;
+        // Ground: the world body's geoms (the floor plane and any terrain).
         let body_of = self.robot.model.geom_bodyid();
         for c in self.data.contact() {
             if c.dist > 0.0 {
                 continue;
             }
-            let other = if c.geom1 == floor {
-                c.geom2
-            } else if c.geom2 == floor {
-                c.geom1
-            } else {
-                continue;
+            let (b1, b2) = (body_of[c.geom1 as usize], body_of[c.geom2 as usize]);
+            let other = match (b1, b2) {
+                (0, 0) => continue,
+                (0, b) | (b, 0) => b,
+                _ => continue,
             };
-            self.ground_contact[body_of[other as usize] as usize] = true;
+            self.ground_contact[other as usize] = true;
         }
     }
 

@@ -88,6 +88,37 @@ pub struct FallRecovery {
     start_posture: Option<String>,
     /// Action to PD target, per joint.
     action_maps: Vec<JointActionMap>,
+    /// A force on the base during part of each episode (robustness test IV.E.3).
+    push: Option<Push>,
+}
+
+/// A constant force on the robot base (world frame, N) from `start_seconds` into the episode for
+/// `duration_seconds`: impulse = force x duration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Push {
+    pub start_seconds: f64,
+    pub duration_seconds: f64,
+    pub force: [f64; 3],
+}
+
+impl Push {
+    /// A sideways (+y) push of `impulse_per_kg` N s/kg on a robot of `mass` kg over `duration` s.
+    pub fn sideways(
+        impulse_per_kg: f64,
+        mass: f64,
+        start_seconds: f64,
+        duration_seconds: f64,
+    ) -> Push {
+        Push {
+            start_seconds,
+            duration_seconds,
+            force: [0.0, impulse_per_kg * mass / duration_seconds, 0.0],
+        }
+    }
+
+    fn active(&self, t: f64) -> bool {
+        t >= self.start_seconds && t < self.start_seconds + self.duration_seconds
+    }
 }
 
 impl FallRecovery {
@@ -136,6 +167,7 @@ impl FallRecovery {
         let world = World::new(robot, cfg.timestep());
         Ok(FallRecovery {
             action_maps,
+            push: None,
             state_filter: Butterworth::new(
                 cfg.state_filter_order,
                 cfg.state_filter_hz,
@@ -186,6 +218,12 @@ impl FallRecovery {
         init.check(&self.world.robot.spec)?;
         self.init = init;
         Ok(())
+    }
+
+    /// Pushes the base in every following episode (None: no push).
+    pub fn set_push(&mut self, push: Option<Push>) {
+        self.push = push;
+        self.world.set_base_force([0.0; 3]);
     }
 
     pub fn start_posture(&self) -> Option<&str> {
@@ -370,6 +408,57 @@ impl FallRecovery {
         }
     }
 
+    /// [`Env::step`], calling `each_physics_step` with the world after every physics step (for
+    /// recording peak torques and velocities at the PD rate).
+    pub fn step_with(
+        &mut self,
+        action: &[f32],
+        obs: &mut [f32],
+        mut each_physics_step: impl FnMut(&World),
+    ) -> Step {
+        for (i, &a) in action.iter().enumerate().take(self.commanded.len()) {
+            self.commanded[i] = self.action_to_target(i, a as f64);
+        }
+        let substeps = self.cfg.substeps();
+        for k in 0..substeps {
+            if let Some(push) = self.push {
+                let t = (self.steps * substeps + k) as f64 * self.cfg.timestep();
+                let force = if push.active(t) { push.force } else { [0.0; 3] };
+                self.world.set_base_force(force);
+            }
+            self.action_filter.apply(&self.commanded, &mut self.targets);
+            if self.world.pd_step(&self.targets) == StepHealth::Unstable {
+                obs.iter_mut().for_each(|o| *o = 0.0);
+                self.steps += 1;
+                return Step {
+                    unstable: true,
+                    terminated: true,
+                    ..Default::default()
+                };
+            }
+            each_physics_step(&self.world);
+            self.observe_raw();
+            self.state_filter.apply(&self.raw, &mut self.filtered);
+        }
+        self.world.refresh_contacts();
+        self.steps += 1;
+        self.last_reward = reward::evaluate(
+            &self.world.robot.spec.reward,
+            self.reward_targets(),
+            &self.reward_inputs(),
+        );
+        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
+            *o = v as f32;
+        }
+        Step {
+            reward: self.last_reward.total as f32,
+            terminated: false,
+            truncated: self.steps >= self.cfg.episode_steps(),
+            unstable: false,
+            success: self.status().success,
+        }
+    }
+
     /// Starts an episode from the given key posture (used by tests, the test rollout, eval).
     pub fn reset_to_posture(&mut self, name: &str, obs: &mut [f32]) -> Result<(), String> {
         let i = self
@@ -434,40 +523,7 @@ impl Env for FallRecovery {
     }
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Step {
-        for (i, &a) in action.iter().enumerate().take(self.commanded.len()) {
-            self.commanded[i] = self.action_to_target(i, a as f64);
-        }
-        for _ in 0..self.cfg.substeps() {
-            self.action_filter.apply(&self.commanded, &mut self.targets);
-            if self.world.pd_step(&self.targets) == StepHealth::Unstable {
-                obs.iter_mut().for_each(|o| *o = 0.0);
-                self.steps += 1;
-                return Step {
-                    unstable: true,
-                    terminated: true,
-                    ..Default::default()
-                };
-            }
-            self.observe_raw();
-            self.state_filter.apply(&self.raw, &mut self.filtered);
-        }
-        self.world.refresh_contacts();
-        self.steps += 1;
-        self.last_reward = reward::evaluate(
-            &self.world.robot.spec.reward,
-            self.reward_targets(),
-            &self.reward_inputs(),
-        );
-        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
-            *o = v as f32;
-        }
-        Step {
-            reward: self.last_reward.total as f32,
-            terminated: false,
-            truncated: self.steps >= self.cfg.episode_steps(),
-            unstable: false,
-            success: self.status().success,
-        }
+        self.step_with(action, obs, |_| {})
     }
 
     fn action_reference(&self, out: &mut [f32]) -> bool {

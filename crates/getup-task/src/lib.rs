@@ -2,6 +2,7 @@
 //! initial states (KSI, RSI, KSI-A/B) and success (IV.E), as an environment for `getup-rl`.
 
 pub mod action_map;
+pub mod analysis;
 pub mod config;
 pub mod env;
 pub mod filter;
@@ -10,5 +11,5 @@ pub mod reward;
 
 pub use action_map::JointActionMap;
 pub use config::TaskConfig;
-pub use env::{FallRecovery, ObsLayout, Status, observation_size};
+pub use env::{FallRecovery, ObsLayout, Push, Status, observation_size};
 pub use init::InitMode;

@@ -399,3 +399,40 @@ fn action_center_slope_keeps_the_range_and_sets_the_slope_at_standing() {
             .contains("action_center_slope")
     );
 }
+
+#[test]
+fn a_scheduled_push_gives_its_impulse_only_in_its_window() {
+    use getup_task::Push;
+    let mut e = env(InitMode::Posture("standing".into()));
+    let mut obs = vec![0.0f32; 45];
+    let mass = e.robot().total_mass;
+    // 0.5 N s/kg sideways from 0.2 s for 0.2 s.
+    e.set_push(Some(Push::sideways(0.5, mass, 0.2, 0.2)));
+    e.reset(0, &mut obs);
+    // Without gravity nothing presses on the ground, so friction cannot take momentum away.
+    e.world_mut().set_gravity([0.0; 3]);
+    let hold = e.hold_action();
+    let momentum_y = |e: &mut FallRecovery| e.world_mut().linear_momentum()[1];
+    for _ in 0..5 {
+        e.step(&hold, &mut obs);
+    }
+    let impulse = 0.5 * mass;
+    let before = momentum_y(&mut e);
+    assert!(before.abs() < 0.01 * impulse, "before the push: {before}");
+    for _ in 0..10 {
+        e.step(&hold, &mut obs);
+    }
+    let p = momentum_y(&mut e);
+    assert!(
+        (p - before - impulse).abs() < 0.02 * impulse,
+        "gained {} vs impulse {impulse}",
+        p - before
+    );
+    for _ in 0..5 {
+        e.step(&hold, &mut obs);
+    }
+    assert!(
+        (momentum_y(&mut e) - p).abs() < 1e-3 * p,
+        "no force after the window"
+    );
+}

@@ -1,0 +1,247 @@
+//! `getup analyze`: what a policy does while it recovers (IV.C-D, IV.F): the contact sequence of
+//! each body segment, orientation error and base height with the three phases marked, and the
+//! hardware feasibility of joint torques, velocities and powers over several runs.
+
+use crate::eval::{EVAL_SEED_BASE, eval_task, policy_info};
+use crate::plot::{contact_timeline, feasibility_chart, phase_chart};
+use anyhow::{Context, Result};
+use getup_rl::{Env, Policy};
+use getup_task::analysis::{
+    FeasibilityRow, Phases, RunPeaks, detect_phases, feasibility, feasibility_markdown,
+    orientation_error,
+};
+use getup_task::{FallRecovery, InitMode};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// One recorded run at the policy rate, with peaks at the physics rate.
+struct Recording {
+    start: String,
+    times: Vec<f64>,
+    orientation_error: Vec<f64>,
+    base_height: Vec<f64>,
+    /// Per step, per recorded body: touches the ground.
+    contacts: Vec<Vec<bool>>,
+    peaks: RunPeaks,
+    success: bool,
+}
+
+#[derive(Serialize)]
+struct RunSummary {
+    start_seed: u64,
+    start: String,
+    success: bool,
+    phases: Phases,
+}
+
+#[derive(Serialize)]
+pub struct Analysis {
+    robot: String,
+    policy: String,
+    init: String,
+    runs: Vec<RunSummary>,
+    feasibility: Vec<FeasibilityRow>,
+}
+
+/// Records `runs` episodes from seeded starts and writes the analysis into `out`.
+pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let info = policy_info(policy)?;
+    let robot = crate::load_robot(&info.robot)?;
+    let task = eval_task(&info.task, init);
+    let mut env =
+        FallRecovery::new(robot.clone(), task.clone(), init.clone()).map_err(anyhow::Error::msg)?;
+    let mut pol =
+        Policy::load(policy, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?;
+    // Every body that can touch the ground, feet last, in model order.
+    let mut bodies: Vec<usize> = robot.upper_body.clone();
+    for &f in &robot.feet {
+        if !bodies.contains(&f) {
+            bodies.push(f);
+        }
+    }
+    let body_names: Vec<String> = bodies
+        .iter()
+        .map(|&b| robot.body_name(b).to_string())
+        .collect();
+    let bar = indicatif::ProgressBar::new(runs as u64).with_style(
+        indicatif::ProgressStyle::with_template("analyze [{bar:30}] {pos}/{len} runs, {elapsed}")
+            .expect("template"),
+    );
+    let mut recordings = Vec::new();
+    for i in 0..runs {
+        recordings.push(record(
+            &mut env,
+            &mut pol,
+            EVAL_SEED_BASE + i as u64,
+            &bodies,
+        ));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+
+    let spec = &robot.spec;
+    let tilt = task.success_max_tilt;
+    let summaries: Vec<RunSummary> = recordings
+        .iter()
+        .enumerate()
+        .map(|(i, r)| RunSummary {
+            start_seed: EVAL_SEED_BASE + i as u64,
+            start: r.start.clone(),
+            success: r.success,
+            phases: detect_phases(
+                &r.times,
+                &r.orientation_error,
+                &r.base_height,
+                tilt,
+                spec.base.success_height,
+            ),
+        })
+        .collect();
+
+    // The first run in pictures and as CSV.
+    let first = &recordings[0];
+    let phases = summaries[0].phases;
+    contact_timeline(
+        &out.join("contacts.png"),
+        &format!(
+            "{}: ground contact by body, run 0 ({})",
+            spec.name, first.start
+        ),
+        &body_names,
+        &first.times,
+        &first.contacts,
+    )?;
+    let mut boundaries = Vec::new();
+    if let Some(t) = phases.righting_end {
+        boundaries.push((t, " righted"));
+    }
+    if let Some(t) = phases.standing_end {
+        boundaries.push((t, " up"));
+    }
+    phase_chart(
+        &out.join("phases.png"),
+        &format!(
+            "{}: self-righting | standing up | stabilisation, run 0 ({})",
+            spec.name, first.start
+        ),
+        &first.times,
+        &first.orientation_error,
+        &first.base_height,
+        &boundaries,
+        tilt,
+        spec.base.success_height,
+    )?;
+    let mut csv = String::from("time,orientation_error,base_height");
+    for n in &body_names {
+        csv += &format!(",contact_{n}");
+    }
+    csv += "\n";
+    for k in 0..first.times.len() {
+        csv += &format!(
+            "{:.3},{:.5},{:.5}",
+            first.times[k], first.orientation_error[k], first.base_height[k]
+        );
+        for &c in &first.contacts[k] {
+            csv += if c { ",1" } else { ",0" };
+        }
+        csv += "\n";
+    }
+    std::fs::write(out.join("trace.csv"), csv)?;
+
+    // Hardware feasibility over all runs.
+    let names: Vec<String> = spec.joints.iter().map(|j| j.name.clone()).collect();
+    let torque_limits: Vec<f64> = spec.joints.iter().map(|j| j.torque_limit).collect();
+    let velocity_limits: Vec<f64> = spec.joints.iter().map(|j| j.velocity_limit).collect();
+    let peaks: Vec<RunPeaks> = recordings.iter().map(|r| r.peaks.clone()).collect();
+    let rows = feasibility(&names, &torque_limits, &velocity_limits, &peaks);
+    let md = feasibility_markdown(&spec.name, &rows, runs);
+    std::fs::write(out.join("feasibility.md"), &md)?;
+    let mut fcsv = String::from(
+        "joint,torque_mean,torque_std,torque_limit,velocity_mean,velocity_std,velocity_limit,power_mean,power_std,power_limit\n",
+    );
+    for r in &rows {
+        fcsv += &format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            r.joint,
+            r.torque_mean,
+            r.torque_std,
+            r.torque_limit,
+            r.velocity_mean,
+            r.velocity_std,
+            r.velocity_limit,
+            r.power_mean,
+            r.power_std,
+            r.power_limit
+        );
+    }
+    std::fs::write(out.join("feasibility.csv"), fcsv)?;
+    feasibility_chart(
+        &out.join("feasibility.png"),
+        &format!(
+            "{}: peak joint load per run / limit ({runs} runs)",
+            spec.name
+        ),
+        &rows,
+    )?;
+    let analysis = Analysis {
+        robot: spec.name.clone(),
+        policy: policy.display().to_string(),
+        init: init.to_string(),
+        runs: summaries,
+        feasibility: rows,
+    };
+    std::fs::write(
+        out.join("analysis.json"),
+        serde_json::to_string_pretty(&analysis)?,
+    )?;
+    print!("{md}");
+    let ok = analysis.runs.iter().filter(|r| r.success).count();
+    println!(
+        "\n{ok}/{runs} runs stand at the end; wrote {}",
+        out.display()
+    );
+    Ok(())
+}
+
+fn record(env: &mut FallRecovery, policy: &mut Policy, seed: u64, bodies: &[usize]) -> Recording {
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    env.reset(seed, &mut obs);
+    let dof = env.act_dim();
+    let dt = 1.0 / env.config().policy_hz;
+    let mut r = Recording {
+        start: env.start_posture().unwrap_or("random fall").to_string(),
+        times: Vec::new(),
+        orientation_error: Vec::new(),
+        base_height: Vec::new(),
+        contacts: Vec::new(),
+        peaks: RunPeaks::new(dof),
+        success: false,
+    };
+    let mut velocity = vec![0.0; dof];
+    for k in 0.. {
+        let a = policy.act(&obs);
+        let peaks = &mut r.peaks;
+        let s = env.step_with(&a, &mut obs, |w| {
+            w.joint_velocities(&mut velocity);
+            peaks.record(w.joint_torques(), &velocity);
+        });
+        let w = env.world();
+        r.times.push((k + 1) as f64 * dt);
+        r.orientation_error
+            .push(orientation_error(w.gravity_in_base()));
+        r.base_height.push(w.base_position()[2]);
+        let c = w.ground_contacts();
+        r.contacts.push(bodies.iter().map(|&b| c[b]).collect());
+        if s.done() {
+            r.success = s.success && !s.unstable;
+            break;
+        }
+    }
+    r
+}
+
+/// The default output folder for a policy's analysis.
+pub fn default_out(policy: &Path) -> PathBuf {
+    policy.parent().unwrap_or(Path::new(".")).join("analysis")
+}

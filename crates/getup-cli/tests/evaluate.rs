@@ -1,0 +1,127 @@
+//! `getup eval`, `robustness` and `analyze` on the committed A1 policy: deterministic results and
+//! the files each command promises.
+
+mod common;
+use common::getup;
+use std::path::PathBuf;
+
+const POLICY: &str = "results/a1-ksi/policy";
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("getup-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+fn ok(out: &std::process::Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn eval_is_deterministic_for_its_seeded_starts() {
+    let dir = temp("eval");
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |name: &str| {
+        let json = dir.join(name);
+        ok(&getup(&[
+            "eval",
+            "--policy",
+            POLICY,
+            "--runs",
+            "2",
+            "--ruggedness",
+            "0.3",
+            "--json",
+            json.to_str().unwrap(),
+        ]));
+        std::fs::read_to_string(json).unwrap()
+    };
+    let (a, b) = (run("a.json"), run("b.json"));
+    assert_eq!(a, b);
+    let v: serde_json::Value = serde_json::from_str(&a).unwrap();
+    assert_eq!(v["runs"], 2);
+    assert_eq!(v["conditions"]["ruggedness"], 0.3);
+}
+
+#[test]
+fn robustness_sweep_writes_csv_json_and_plot() {
+    let dir = temp("robustness");
+    let text = ok(&getup(&[
+        "robustness",
+        "--policy",
+        POLICY,
+        "--sweep",
+        "friction",
+        "--values",
+        "0.3",
+        "1.0",
+        "--runs",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    assert!(text.contains("Friction"), "{text}");
+    let csv = std::fs::read_to_string(dir.join("friction.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.lines().nth(1).unwrap().starts_with("0.3,"));
+    assert!(dir.join("friction.png").is_file() && dir.join("friction.json").is_file());
+    // A push sweep also reports how often a standing robot fell.
+    let text = ok(&getup(&[
+        "robustness",
+        "--policy",
+        POLICY,
+        "--sweep",
+        "push",
+        "--values",
+        "1.0",
+        "--runs",
+        "1",
+        "--init",
+        "posture:standing",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    assert!(text.contains("fell after the push"), "{text}");
+}
+
+#[test]
+fn analyze_writes_contacts_phases_and_feasibility() {
+    let dir = temp("analyze");
+    let text = ok(&getup(&[
+        "analyze",
+        "--policy",
+        POLICY,
+        "--runs",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    for f in [
+        "contacts.png",
+        "phases.png",
+        "feasibility.png",
+        "feasibility.md",
+        "feasibility.csv",
+        "trace.csv",
+        "analysis.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    // 10 s at 25 Hz, one row per policy step.
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), 251);
+    for kind in ["hip_joint", "thigh_joint", "calf_joint"] {
+        assert!(text.contains(&format!("| {kind} |")), "{text}");
+    }
+    // Limits come from the robot spec: 33.5 N m, 21 rad/s, 703.5 W.
+    let md = std::fs::read_to_string(dir.join("feasibility.md")).unwrap();
+    assert!(
+        md.contains("| 33.5 |") && md.contains("| 21.0 |") && md.contains("| 704 |"),
+        "{md}"
+    );
+}

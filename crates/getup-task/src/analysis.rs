@@ -1,0 +1,274 @@
+//! Analysis of recorded rollouts (IV.C-D, IV.F): the three phases of a recovery and the
+//! hardware feasibility of its joint torques, velocities and powers.
+
+use serde::Serialize;
+
+/// The phases of IV.C: (i) self-righting until the base is upright within the success tilt,
+/// (ii) standing up until the base first reaches the success height, (iii) stabilisation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Phases {
+    /// End of self-righting (s): first time the orientation error is below the tilt limit.
+    pub righting_end: Option<f64>,
+    /// End of standing up (s): first time after righting that the base height reaches the
+    /// success height while upright.
+    pub standing_end: Option<f64>,
+}
+
+/// Finds the phase boundaries in a trace sampled at `times` (s).
+pub fn detect_phases(
+    times: &[f64],
+    orientation_error: &[f64],
+    base_height: &[f64],
+    max_tilt: f64,
+    success_height: f64,
+) -> Phases {
+    let upright = |k: usize| orientation_error[k] < max_tilt;
+    let righting = (0..times.len()).find(|&k| upright(k));
+    let standing = righting
+        .and_then(|r| (r..times.len()).find(|&k| upright(k) && base_height[k] >= success_height));
+    Phases {
+        righting_end: righting.map(|k| times[k]),
+        standing_end: standing.map(|k| times[k]),
+    }
+}
+
+/// Angle between the base's up axis and the world's (rad), from the gravity vector in the base
+/// frame: 0 upright, pi upside down.
+pub fn orientation_error(gravity_in_base: [f64; 3]) -> f64 {
+    let n = (gravity_in_base.iter().map(|g| g * g).sum::<f64>())
+        .sqrt()
+        .max(1e-12);
+    (-gravity_in_base[2] / n).clamp(-1.0, 1.0).acos()
+}
+
+/// The joint type a joint name stands for, with the leg or side removed, so joints of the same
+/// kind are pooled as in Tables VI-VII: `FR_thigh_joint` -> `thigh_joint`, `rightHipPitch` ->
+/// `HipPitch`, `left_knee` -> `knee`.
+pub fn joint_kind(name: &str) -> String {
+    for prefix in [
+        "FR_", "FL_", "RR_", "RL_", "left_", "right_", "left", "right",
+    ] {
+        if let Some(rest) = name.strip_prefix(prefix)
+            && !rest.is_empty()
+        {
+            return rest.to_string();
+        }
+    }
+    name.to_string()
+}
+
+/// Peak |torque|, |velocity| and |power| of each joint over one run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunPeaks {
+    pub torque: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub power: Vec<f64>,
+}
+
+impl RunPeaks {
+    pub fn new(joints: usize) -> RunPeaks {
+        RunPeaks {
+            torque: vec![0.0; joints],
+            velocity: vec![0.0; joints],
+            power: vec![0.0; joints],
+        }
+    }
+
+    /// Folds in one physics step.
+    pub fn record(&mut self, torque: &[f64], velocity: &[f64]) {
+        for k in 0..self.torque.len() {
+            self.torque[k] = self.torque[k].max(torque[k].abs());
+            self.velocity[k] = self.velocity[k].max(velocity[k].abs());
+            self.power[k] = self.power[k].max((torque[k] * velocity[k]).abs());
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeasibilityRow {
+    pub joint: String,
+    pub torque_mean: f64,
+    pub torque_std: f64,
+    pub torque_limit: f64,
+    pub velocity_mean: f64,
+    pub velocity_std: f64,
+    pub velocity_limit: f64,
+    pub power_mean: f64,
+    pub power_std: f64,
+    /// Torque limit x velocity limit: a reference, not the motor's real power limit (IV.F).
+    pub power_limit: f64,
+}
+
+/// Table VI/VII: per joint kind, the maximum over the joints of that kind in each run, then its
+/// mean and standard deviation over runs, beside the limits.
+pub fn feasibility(
+    names: &[String],
+    torque_limits: &[f64],
+    velocity_limits: &[f64],
+    runs: &[RunPeaks],
+) -> Vec<FeasibilityRow> {
+    let mut kinds: Vec<String> = Vec::new();
+    for n in names {
+        let k = joint_kind(n);
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    }
+    let stats = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64;
+        (m, var.sqrt())
+    };
+    kinds
+        .into_iter()
+        .map(|kind| {
+            let members: Vec<usize> = (0..names.len())
+                .filter(|&j| joint_kind(&names[j]) == kind)
+                .collect();
+            let per_run = |pick: &dyn Fn(&RunPeaks) -> &Vec<f64>| -> Vec<f64> {
+                runs.iter()
+                    .map(|r| members.iter().map(|&j| pick(r)[j]).fold(0.0, f64::max))
+                    .collect()
+            };
+            let (tm, ts) = stats(&per_run(&|r| &r.torque));
+            let (vm, vs) = stats(&per_run(&|r| &r.velocity));
+            let (pm, ps) = stats(&per_run(&|r| &r.power));
+            let tl = members
+                .iter()
+                .map(|&j| torque_limits[j])
+                .fold(0.0, f64::max);
+            let vl = members
+                .iter()
+                .map(|&j| velocity_limits[j])
+                .fold(0.0, f64::max);
+            FeasibilityRow {
+                joint: kind,
+                torque_mean: tm,
+                torque_std: ts,
+                torque_limit: tl,
+                velocity_mean: vm,
+                velocity_std: vs,
+                velocity_limit: vl,
+                power_mean: pm,
+                power_std: ps,
+                power_limit: tl * vl,
+            }
+        })
+        .collect()
+}
+
+/// The rows as a markdown table in the layout of Table VI.
+pub fn feasibility_markdown(robot: &str, rows: &[FeasibilityRow], runs: usize) -> String {
+    let mut s = format!(
+        "{robot}: maximum joint torque, velocity and power per run, mean +/- std over {runs} runs\n\n\
+         | joint | torque [N m] | limit | velocity [rad/s] | limit | power [W] | limit |\n\
+         |---|---|---|---|---|---|---|\n"
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {:.2} +/- {:.2} | {:.1} | {:.2} +/- {:.2} | {:.1} | {:.1} +/- {:.1} | {:.0} |\n",
+            r.joint,
+            r.torque_mean,
+            r.torque_std,
+            r.torque_limit,
+            r.velocity_mean,
+            r.velocity_std,
+            r.velocity_limit,
+            r.power_mean,
+            r.power_std,
+            r.power_limit
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phases_of_a_synthetic_recovery() {
+        // Upside down for 1 s, rolling upright by 2 s, rising by 3 s, then standing.
+        let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.05).collect();
+        let err: Vec<f64> = times
+            .iter()
+            .map(|&t| {
+                if t < 1.0 {
+                    3.0
+                } else if t < 2.0 {
+                    3.0 * (2.0 - t)
+                } else {
+                    0.05
+                }
+            })
+            .collect();
+        let height: Vec<f64> = times
+            .iter()
+            .map(|&t| {
+                if t < 2.0 {
+                    0.06
+                } else if t < 3.0 {
+                    0.06 + 0.23 * (t - 2.0)
+                } else {
+                    0.29
+                }
+            })
+            .collect();
+        let p = detect_phases(&times, &err, &height, std::f64::consts::FRAC_PI_4, 0.25);
+        let righting = p.righting_end.unwrap();
+        // 3 (2 - t) < pi/4 from t = 1.74 s.
+        assert!((righting - 1.75).abs() < 0.051, "{righting}");
+        // 0.06 + 0.23 (t - 2) >= 0.25 from t = 2.83 s.
+        assert!((p.standing_end.unwrap() - 2.85).abs() < 0.051, "{p:?}");
+        // Never upright: no phase ends.
+        let p = detect_phases(&times, &vec![3.0; times.len()], &height, 0.78, 0.25);
+        assert_eq!(p.righting_end, None);
+        assert_eq!(p.standing_end, None);
+    }
+
+    #[test]
+    fn orientation_error_is_the_tilt_angle() {
+        assert!(orientation_error([0.0, 0.0, -1.0]).abs() < 1e-12);
+        assert!((orientation_error([0.0, 0.0, 1.0]) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((orientation_error([1.0, 0.0, 0.0]) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn joint_kinds_pool_legs_and_sides() {
+        assert_eq!(joint_kind("FR_thigh_joint"), "thigh_joint");
+        assert_eq!(joint_kind("RL_calf_joint"), "calf_joint");
+        assert_eq!(joint_kind("rightHipPitch"), "HipPitch");
+        assert_eq!(joint_kind("left_knee"), "knee");
+        assert_eq!(joint_kind("torsoYaw"), "torsoYaw");
+    }
+
+    #[test]
+    fn feasibility_of_a_recorded_trace_with_known_maxima() {
+        let names: Vec<String> = ["FR_hip", "FL_hip", "FR_knee"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let mut a = RunPeaks::new(3);
+        // Run a: hip peaks 3 N m (FL), knee torque 2 at velocity 4 -> power 8.
+        a.record(&[1.0, -3.0, 2.0], &[0.5, 1.0, 4.0]);
+        a.record(&[0.5, 0.5, -1.0], &[-2.0, 0.0, -1.0]);
+        let mut b = RunPeaks::new(3);
+        b.record(&[5.0, 0.0, 1.0], &[1.0, 0.0, 2.0]);
+        let rows = feasibility(&names, &[10.0, 10.0, 20.0], &[8.0, 8.0, 6.0], &[a, b]);
+        assert_eq!(rows.len(), 2);
+        let hip = &rows[0];
+        assert_eq!(hip.joint, "hip");
+        // Per-run maxima over both hips: 3 and 5 -> mean 4, std 1.
+        assert!((hip.torque_mean - 4.0).abs() < 1e-12 && (hip.torque_std - 1.0).abs() < 1e-12);
+        // Velocities: run a max(|0.5|, |1|, |-2|, 0) = 2, run b 1 -> 1.5.
+        assert!((hip.velocity_mean - 1.5).abs() < 1e-12);
+        // Power: run a max(0.5, 3, 1, 0) = 3, run b 5 -> 4.
+        assert!((hip.power_mean - 4.0).abs() < 1e-12);
+        assert_eq!(hip.power_limit, 80.0);
+        let knee = &rows[1];
+        assert!((knee.torque_mean - 1.5).abs() < 1e-12);
+        assert!((knee.power_mean - 5.0).abs() < 1e-12, "{knee:?}");
+        let md = feasibility_markdown("test", &rows, 2);
+        assert!(md.contains("| hip | 4.00 +/- 1.00 | 10.0 |"), "{md}");
+    }
+}
