@@ -11,6 +11,7 @@ use std::sync::Arc;
 mod analyze;
 mod bench;
 mod eval;
+mod experiment;
 mod plot;
 #[cfg(feature = "render")]
 mod render;
@@ -55,6 +56,8 @@ enum Command {
     },
     /// Train a fall-recovery policy with SAC.
     Train(TrainArgs),
+    /// KSI vs RSI (and KSI-A / KSI-B): several seeds per initialisation, curves with a band.
+    Experiment(experiment::ExperimentArgs),
     /// Render a rollout to a GIF or MP4 (and a strip of snapshots as PNG).
     #[cfg(feature = "render")]
     Render(render::RenderArgs),
@@ -200,6 +203,29 @@ struct TrainArgs {
     fixed_entropy: bool,
 }
 
+/// The training settings `getup train` uses without `--config`.
+pub(crate) fn default_train_config(
+    robot: &str,
+    init: InitMode,
+    seed: u64,
+    fixed_entropy: bool,
+) -> train::TrainConfig {
+    train::TrainConfig {
+        robot: robot.to_string(),
+        init,
+        seed,
+        samples_per_episode: 5000,
+        checkpoint_every: 5,
+        task: TaskConfig::default(),
+        learner: getup_rl::LearnerConfig::default(),
+        sac: if fixed_entropy {
+            getup_rl::SacConfig::authors_fixed_entropy()
+        } else {
+            getup_rl::SacConfig::default()
+        },
+    }
+}
+
 fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
     let mut cfg = match &args.config {
         Some(path) => {
@@ -208,20 +234,12 @@ fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
             toml::from_str(&text)
                 .with_context(|| format!("{}: not a training config", path.display()))?
         }
-        None => train::TrainConfig {
-            robot: args.start.robot.clone(),
-            init: args.start.init.clone(),
-            seed: args.start.seed,
-            samples_per_episode: 5000,
-            checkpoint_every: 5,
-            task: TaskConfig::default(),
-            learner: getup_rl::LearnerConfig::default(),
-            sac: if args.fixed_entropy {
-                getup_rl::SacConfig::authors_fixed_entropy()
-            } else {
-                getup_rl::SacConfig::default()
-            },
-        },
+        None => default_train_config(
+            &args.start.robot,
+            args.start.init.clone(),
+            args.start.seed,
+            args.fixed_entropy,
+        ),
     };
     cfg.learner.seed = cfg.seed;
     if let Some(n) = args.num_envs {
@@ -380,6 +398,7 @@ fn main() -> Result<()> {
             }
             Ok(())
         }
+        Command::Experiment(args) => experiment::experiment(&args),
         Command::Train(args) => {
             let cfg = train_config(&args)?;
             let budget = match (args.episodes, args.minutes) {

@@ -59,7 +59,7 @@ fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Resu
     FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()).map_err(anyhow::Error::msg)
 }
 
-fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
+pub fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
     let mut r =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     r.deserialize()

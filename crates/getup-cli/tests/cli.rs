@@ -151,3 +151,73 @@ replay_capacity = 5000
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
 }
+
+#[test]
+fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
+    let dir = std::env::temp_dir().join(format!("getup-cli-exp-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let cfg = dir.with_extension("toml");
+    std::fs::write(
+        &cfg,
+        r#"robot = "a1"
+init = "ksi"
+seed = 0
+samples_per_episode = 100
+checkpoint_every = 1
+[task]
+[learner]
+num_envs = 2
+warmup_steps = 100
+updates_per_step = 0.05
+[sac]
+hidden = [16, 16]
+batch_size = 16
+replay_capacity = 2000
+"#,
+    )
+    .unwrap();
+    let args = [
+        "experiment",
+        "--robot",
+        "a1",
+        "--inits",
+        "ksi",
+        "rsi",
+        "--seeds",
+        "0",
+        "--episodes",
+        "1",
+        "--jobs",
+        "2",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let out = getup(&args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for run in ["ksi-seed0", "rsi-seed0"] {
+        assert!(
+            dir.join(run).join("policy/policy.json").is_file(),
+            "{run}: {text}"
+        );
+        let cfg = std::fs::read_to_string(dir.join(run).join("config.toml")).unwrap();
+        assert!(cfg.contains(&format!("init = \"{}\"", &run[..3])), "{cfg}");
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert!(
+        summary.contains("\nksi,1,") && summary.contains("\nrsi,1,"),
+        "{summary}"
+    );
+    assert!(dir.join("curves.png").is_file());
+    // Run again: nothing left to train.
+    let again = getup(&args);
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert!(again.status.success());
+    assert_eq!(text.matches("done already").count(), 2, "{text}");
+}

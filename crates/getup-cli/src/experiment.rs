@@ -1,0 +1,239 @@
+//! `getup experiment`: the KSI vs RSI comparison of IV.B (Fig. 5) and the KSI-A / KSI-B ablation:
+//! several seeds per initialisation, each a `getup train` run in its own folder, run by child
+//! processes a few at a time; runs resume where they stopped, and several `experiment`
+//! processes (even on other machines sharing the folder) split the runs between them by lock
+//! files. The curves are averaged per initialisation with a band of one standard deviation.
+
+use crate::plot::{Band, band_chart};
+use crate::train::{TrainConfig, read_curve};
+use anyhow::{Context, Result, bail};
+use getup_task::InitMode;
+use plotters::style::RGBColor;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+
+#[derive(clap::Args)]
+pub struct ExperimentArgs {
+    #[arg(long, default_value = "a1")]
+    pub robot: String,
+    /// Initialisations to compare.
+    #[arg(long, num_args = 1.., default_values = ["ksi", "rsi"])]
+    pub inits: Vec<InitMode>,
+    /// Seeds per initialisation (the paper: 6).
+    #[arg(long, num_args = 1.., default_values_t = vec![0, 1, 2, 3, 4, 5])]
+    pub seeds: Vec<u64>,
+    /// Training episodes per run.
+    #[arg(long)]
+    pub episodes: usize,
+    /// Training settings for every run (robot, init and seed are set per run).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Runs trained at the same time by this process.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+struct Run {
+    init: InitMode,
+    seed: u64,
+    dir: PathBuf,
+}
+
+impl Run {
+    fn name(init: &InitMode, seed: u64) -> String {
+        format!("{}-seed{seed}", init.to_string().replace(':', "-"))
+    }
+
+    fn episodes_done(&self) -> usize {
+        read_curve(&self.dir.join("curve.csv")).map_or(0, |rows| rows.len())
+    }
+
+    /// Claims the run for this process; false if a live process holds it.
+    fn lock(&self) -> Result<bool> {
+        std::fs::create_dir_all(&self.dir)?;
+        let lock = self.dir.join("running.lock");
+        if let Ok(pid) = std::fs::read_to_string(&lock) {
+            let alive = Path::new(&format!("/proc/{}", pid.trim())).exists();
+            if alive && pid.trim() != std::process::id().to_string() {
+                return Ok(false);
+            }
+            std::fs::remove_file(&lock).ok();
+        }
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&lock)
+        {
+            Ok(mut f) => {
+                use std::io::Write;
+                write!(f, "{}", std::process::id())?;
+                Ok(true)
+            }
+            Err(_) => Ok(false),
+        }
+    }
+
+    fn unlock(&self) {
+        std::fs::remove_file(self.dir.join("running.lock")).ok();
+    }
+}
+
+pub fn experiment(args: &ExperimentArgs) -> Result<()> {
+    if args.inits.is_empty() || args.seeds.is_empty() {
+        bail!("give at least one --inits and one --seeds value");
+    }
+    let base: TrainConfig = match &args.config {
+        Some(p) => toml::from_str(
+            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+        )
+        .with_context(|| format!("{}: not a training config", p.display()))?,
+        None => crate::default_train_config(&args.robot, InitMode::Ksi, 0, false),
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let runs: Vec<Run> = args
+        .inits
+        .iter()
+        .flat_map(|init| {
+            args.seeds.iter().map(move |&seed| Run {
+                init: init.clone(),
+                seed,
+                dir: args.out.join(Run::name(init, seed)),
+            })
+        })
+        .collect();
+    let exe = std::env::current_exe().context("locating the getup binary")?;
+    let mut running: Vec<(usize, Child)> = Vec::new();
+    let mut next = 0;
+    loop {
+        // Reap finished children.
+        let mut k = 0;
+        while k < running.len() {
+            if let Some(status) = running[k].1.try_wait()? {
+                let (i, _) = running.remove(k);
+                runs[i].unlock();
+                let done = runs[i].episodes_done();
+                println!(
+                    "{}: {} ({done}/{} episodes)",
+                    Run::name(&runs[i].init, runs[i].seed),
+                    if status.success() {
+                        "finished"
+                    } else {
+                        "stopped with an error, see train.log"
+                    },
+                    args.episodes
+                );
+            } else {
+                k += 1;
+            }
+        }
+        while running.len() < args.jobs.max(1) && next < runs.len() {
+            let i = next;
+            next += 1;
+            let run = &runs[i];
+            let name = Run::name(&run.init, run.seed);
+            if run.episodes_done() >= args.episodes {
+                println!("{name}: done already");
+                continue;
+            }
+            if !run.lock()? {
+                println!("{name}: another process is training it");
+                continue;
+            }
+            let mut cfg = base.clone();
+            cfg.robot = args.robot.clone();
+            cfg.init = run.init.clone();
+            cfg.seed = run.seed;
+            let cfg_path = run.dir.join("experiment.toml");
+            std::fs::write(&cfg_path, toml::to_string_pretty(&cfg)?)?;
+            let log = std::fs::File::create(run.dir.join("train.log"))?;
+            let mut cmd = Command::new(&exe);
+            cmd.arg("train")
+                .arg("--config")
+                .arg(&cfg_path)
+                .arg("--out")
+                .arg(&run.dir)
+                .arg("--episodes")
+                .arg(args.episodes.to_string())
+                .stdout(log.try_clone()?)
+                .stderr(log);
+            if run.dir.join("checkpoint").is_dir() {
+                cmd.arg("--resume");
+                println!("{name}: resuming at episode {}", run.episodes_done());
+            } else {
+                // A run that died before its first checkpoint starts over.
+                for f in ["curve.csv", "config.toml"] {
+                    std::fs::remove_file(run.dir.join(f)).ok();
+                }
+                println!("{name}: training");
+            }
+            running.push((i, cmd.spawn().context("starting getup train")?));
+        }
+        if running.is_empty() && next >= runs.len() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    summarise(args, &runs)
+}
+
+/// Mean and standard deviation of the test return per initialisation and episode, over the
+/// seeds that reached that episode; written as CSV and drawn with a band.
+fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
+    const COLORS: [RGBColor; 4] = [
+        RGBColor(200, 40, 40),
+        RGBColor(40, 90, 200),
+        RGBColor(40, 160, 60),
+        RGBColor(150, 60, 170),
+    ];
+    let mut csv =
+        String::from("init,episode,mean_test_return,std_test_return,seeds,test_success_rate\n");
+    let mut bands = Vec::new();
+    for (k, init) in args.inits.iter().enumerate() {
+        let curves: Vec<Vec<crate::train::CurveRow>> = runs
+            .iter()
+            .filter(|r| &r.init == init)
+            .filter_map(|r| read_curve(&r.dir.join("curve.csv")).ok())
+            .collect();
+        let longest = curves.iter().map(|c| c.len()).max().unwrap_or(0);
+        let mut points = Vec::new();
+        for e in 0..longest {
+            let at: Vec<&crate::train::CurveRow> = curves.iter().filter_map(|c| c.get(e)).collect();
+            let n = at.len() as f64;
+            let mean = at.iter().map(|r| r.test_return).sum::<f64>() / n;
+            let std = (at
+                .iter()
+                .map(|r| (r.test_return - mean).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt();
+            let success = at.iter().filter(|r| r.test_success).count() as f64 / n;
+            csv += &format!("{init},{},{mean},{std},{},{success}\n", e + 1, at.len());
+            points.push(((e + 1) as f64, mean, std));
+        }
+        bands.push(Band {
+            name: format!("{init} ({} seeds)", curves.len()),
+            color: COLORS[k % COLORS.len()],
+            points,
+        });
+    }
+    std::fs::write(args.out.join("summary.csv"), csv)?;
+    band_chart(
+        &args.out.join("curves.png"),
+        &format!(
+            "{}: deterministic test rollout, mean +/- std over seeds",
+            args.robot
+        ),
+        "training episode",
+        "return (10 s episode)",
+        &bands,
+    )?;
+    println!(
+        "wrote {} and {}",
+        args.out.join("curves.png").display(),
+        args.out.join("summary.csv").display()
+    );
+    Ok(())
+}
