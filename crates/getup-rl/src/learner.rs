@@ -21,7 +21,9 @@ pub struct LearnerConfig {
     pub num_envs: usize,
     /// Transitions collected before learning starts.
     pub warmup_steps: usize,
-    /// Warm-up actions: uniform random in [-1, 1] (true) or sampled from the untrained actor.
+    /// Warm-up actions: uniform random in [-1, 1] (true) or sampled from the untrained actor
+    /// (false, default: its actions stay near the action centre, e.g. standing, where uniform
+    /// actions throw the robot about and fill the replay with flailing).
     pub uniform_warmup: bool,
     /// Gradient updates per collected transition (update-to-data ratio).
     pub updates_per_step: f64,
@@ -37,7 +39,7 @@ impl Default for LearnerConfig {
         LearnerConfig {
             num_envs: 8,
             warmup_steps: 10_000,
-            uniform_warmup: true,
+            uniform_warmup: false,
             updates_per_step: 0.25,
             seed: 0,
             round_steps: 16,

@@ -43,8 +43,9 @@ pub struct SacConfig {
     /// Bounds of the policy's log-std (a smooth squash keeps it inside).
     pub log_std_min: f64,
     pub log_std_max: f64,
-    /// Rewards are multiplied by this before they reach the critic (the authors used 0.1);
-    /// returns are reported unscaled.
+    /// Rewards are multiplied by this before they reach the critic; returns are reported
+    /// unscaled. 0.1 as in the paper authors' runs: with it (and warm-up from the actor) A1
+    /// learned to right itself in 15 min where 1.0 stayed lying (README, "What made A1 stand").
     pub reward_scale: f64,
 }
 
@@ -65,7 +66,7 @@ impl Default for SacConfig {
             },
             log_std_min: -5.0,
             log_std_max: 2.0,
-            reward_scale: 1.0,
+            reward_scale: 0.1,
         }
     }
 }
