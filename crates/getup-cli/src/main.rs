@@ -17,6 +17,8 @@ mod plot;
 mod render;
 mod robustness;
 mod train;
+#[cfg(feature = "viewer")]
+mod view;
 
 #[derive(Parser)]
 #[command(
@@ -123,6 +125,18 @@ enum Command {
         /// Write per-run results and the summary as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+    },
+    /// Watch a policy live in the interactive MuJoCo viewer, with new falls and pushes on demand
+    /// (build with `--features viewer`).
+    #[cfg(feature = "viewer")]
+    View {
+        #[arg(long)]
+        policy: PathBuf,
+        #[arg(long, default_value = "rsi")]
+        init: InitMode,
+        /// Impulse of the Push button per robot mass (N s/kg).
+        #[arg(long, default_value_t = 1.0)]
+        push: f64,
     },
     /// Contact sequence, recovery phases and joint torque/velocity/power of a policy's runs
     /// (IV.C-D, IV.F): PNG plots, CSV, JSON and a markdown table.
@@ -315,6 +329,8 @@ fn main() -> Result<()> {
             title,
         } => train::plot_runs(&curves, &labels, &x, &y, &out, &title),
         Command::Bench { robots, seconds } => bench::bench(&robots, seconds),
+        #[cfg(feature = "viewer")]
+        Command::View { policy, init, push } => view::view(&policy, &init, push),
         Command::Analyze {
             policy,
             runs,

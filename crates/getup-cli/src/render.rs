@@ -40,6 +40,12 @@ pub struct RenderArgs {
     /// Ground friction for every contact.
     #[arg(long)]
     pub friction: Option<f64>,
+    /// Uneven ground: ruggedness h/l of 0.1 m wide slopes (terrain seeded by --seed).
+    #[arg(long)]
+    pub ruggedness: Option<f64>,
+    /// A sideways push 5 s in, 0.2 s long, of this impulse per mass (N s/kg).
+    #[arg(long)]
+    pub push: Option<f64>,
 }
 
 /// Renders the episode; returns the number of video frames written.
@@ -80,14 +86,32 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
         (None, Some(r)) => r.clone(),
         (None, None) => bail!("give --policy (or --robot to render the start posture held still)"),
     };
-    let robot = load_robot(&robot_name)?;
+    let mut robot = load_robot(&robot_name)?;
+    if let Some(lambda) = args.ruggedness.filter(|&l| l > 0.0) {
+        let terrain = getup_sim::Terrain::slopes(
+            lambda,
+            crate::eval::SLOPE_WIDTH,
+            crate::eval::TERRAIN_HALF_EXTENT,
+            args.seed,
+        );
+        let path = getup_sim::find_robot(&robot_name)?;
+        robot = std::sync::Arc::new(getup_sim::Robot::load_on(&path, Some(&terrain))?);
+    }
     // A policy acts in the task it was trained on (its action map, filters, rates).
     let trained = info
         .as_ref()
         .map_or_else(TaskConfig::default, |i| i.task.clone());
     let task = crate::eval::eval_task(&trained, &args.init);
-    let mut env =
-        FallRecovery::new(robot, task.clone(), args.init.clone()).map_err(anyhow::Error::msg)?;
+    let mut env = FallRecovery::new(robot.clone(), task.clone(), args.init.clone())
+        .map_err(anyhow::Error::msg)?;
+    env.set_push(args.push.map(|j| {
+        getup_task::Push::sideways(
+            j,
+            robot.total_mass,
+            crate::eval::PUSH_AT_SECONDS,
+            crate::eval::PUSH_SECONDS,
+        )
+    }));
     let mut policy = match &args.policy {
         Some(p) => Some(
             Policy::load(p, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?,

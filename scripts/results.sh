@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Regenerates the README's result files from the committed policies: success rates, robustness
+# sweeps, analysis, videos and snapshot strips. Takes a few minutes on 2 cores.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+getup=target/release/getup
+[ -x "$getup" ] || cargo build --release -p getup-cli
+a1=results/a1-ksi/policy
+$getup eval --policy "$a1" --runs 60 --json results/a1-ksi/eval-rsi-60.json | tail -n 1
+for sweep in terrain friction push; do
+  $getup robustness --policy "$a1" --sweep "$sweep" --runs 20 --out results/a1-ksi/robustness
+done
+$getup analyze --policy "$a1" --runs 10 --out results/a1-ksi/analysis
+$getup render --policy "$a1" --init posture:supine --seconds 6 --out results/a1-ksi/supine.gif \
+  --strip results/a1-ksi/supine.png --width 480 --height 360
+$getup render --policy "$a1" --init rsi --seed 3 --seconds 6 --out results/a1-ksi/fall.gif \
+  --width 480 --height 360
+for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
+  p="results/$robot/policy"
+  [ -f "$p/policy.json" ] || continue
+  $getup eval --policy "$p" --runs 20 --json "results/$robot/eval-rsi-20.json" | tail -n 1
+  $getup render --policy "$p" --init posture:supine --seconds 6 --out "results/$robot/supine.gif" \
+    --strip "results/$robot/supine.png" --width 480 --height 360
+done
