@@ -38,8 +38,10 @@ fn physics_rate(robot: &std::sync::Arc<getup_sim::Robot>, seconds: f64) -> f64 {
     per_second(steps, start)
 }
 
-/// Task policy steps/s (physics + filters + observation + reward) with `n_envs` environments.
-fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f64) -> f64 {
+/// Task policy steps/s (physics + filters + observation + reward) with `n_envs` environments, and
+/// the share of the wall-clock time spent outside MuJoCo's step (the task's own overhead, measured
+/// in the same run, so on the same states and contacts).
+fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f64) -> (f64, f64) {
     let envs: Vec<_> = (0..n_envs)
         .map(|_| {
             FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
@@ -59,7 +61,14 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
         v.step(&actions, &mut next, &mut out);
         steps += n_envs;
     }
-    per_second(steps, start)
+    let wall = start.elapsed().as_secs_f64();
+    let physics: f64 = v
+        .envs()
+        .iter()
+        .map(|e| e.world().physics_time().as_secs_f64())
+        .sum();
+    let threads = n_envs.min(std::thread::available_parallelism().map_or(1, |n| n.get()));
+    (steps as f64 / wall, 1.0 - physics / (wall * threads as f64))
 }
 
 fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64) -> f64 {
@@ -114,28 +123,32 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("getup bench: {cores} cores, {seconds} s per measurement");
     println!(
-        "{:<10} {:>14} {:>14} {:>16} {:>10} {:>16}",
+        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>12} {:>9}",
         "robot",
         "physics st/s",
         "task st/s 1",
-        &format!("task st/s {cores}x"),
-        "overhead",
-        "scaling"
+        &format!("task st/s {}", 4 * cores),
+        "scaling",
+        "non-physics",
+        "vs bench"
     );
     for name in robots {
         let robot = load_robot(name)?;
         let physics = physics_rate(&robot, seconds);
-        let one = task_rate(&robot, 1, seconds);
-        let all = task_rate(&robot, 4 * cores, seconds);
+        let (one, outside) = task_rate(&robot, 1, seconds);
+        let (all, _) = task_rate(&robot, 4 * cores, seconds);
         let ideal = physics / TaskConfig::default().substeps() as f64;
+        // non-physics: share of a task step's time outside mj_step; vs bench: task steps/s against
+        // the physics-only rate / 20 (different states and contacts, so only indicative).
         println!(
-            "{:<10} {:>14.0} {:>14.0} {:>16.0} {:>9.1}% {:>15.2}x",
+            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>11.1}% {:>8.1}%",
             name,
             physics,
             one,
             all,
+            all / one,
+            100.0 * outside,
             100.0 * (1.0 - one / ideal),
-            all / one
         );
     }
     let robot = load_robot(&robots[0])?;

@@ -40,6 +40,9 @@ pub struct RenderArgs {
     /// Ground friction for every contact.
     #[arg(long)]
     pub friction: Option<f64>,
+    /// Leave out the time / phase / success text.
+    #[arg(long)]
+    pub no_overlay: bool,
     /// Uneven ground: ruggedness h/l of 0.1 m wide slopes (terrain seeded by --seed).
     #[arg(long)]
     pub ruggedness: Option<f64>,
@@ -130,10 +133,25 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
     let steps = (args.seconds * task.policy_hz).round() as usize;
     let mut frames = Vec::new();
     let mut success = false;
+    let mut phase = Phase::SelfRighting;
+    let success_height = robot.spec.base.success_height;
     for k in 0..=steps {
+        let st = env.status();
+        let upright = getup_task::analysis::orientation_error(env.world().gravity_in_base())
+            < task.success_max_tilt;
+        phase = phase.next(upright, upright && st.base_height >= success_height);
         if k % every == 0 {
             let mut f = camera.render(env.world_mut()).map_err(anyhow::Error::msg)?;
             mark_status(&mut f, success);
+            if !args.no_overlay {
+                let t = k as f64 / task.policy_hz;
+                let label = format!(
+                    "{t:4.1} s  {}{}",
+                    phase.name(),
+                    if success { "  standing" } else { "" }
+                );
+                overlay_text(&mut f, &label)?;
+            }
             frames.push(f);
         }
         if k == steps {
@@ -160,6 +178,52 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
         write_strip(strip, &frames, args.strip_frames)?;
     }
     Ok(frames.len())
+}
+
+/// The recovery phase shown in the overlay (IV.C), advancing only forwards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    SelfRighting,
+    StandingUp,
+    Stabilising,
+}
+
+impl Phase {
+    fn next(self, upright: bool, up: bool) -> Phase {
+        match self {
+            Phase::SelfRighting if up => Phase::Stabilising,
+            Phase::SelfRighting if upright => Phase::StandingUp,
+            Phase::StandingUp if up => Phase::Stabilising,
+            p => p,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Phase::SelfRighting => "self-righting",
+            Phase::StandingUp => "standing up",
+            Phase::Stabilising => "stabilisation",
+        }
+    }
+}
+
+/// Writes `text` into the frame's lower left corner (embedded DejaVu Sans via plotters).
+fn overlay_text(f: &mut Frame, text: &str) -> Result<()> {
+    use plotters::prelude::*;
+    crate::plot::register_font();
+    let (w, h) = (f.width as u32, f.height as u32);
+    let size = (h / 18).max(12);
+    let root = BitMapBackend::with_buffer(&mut f.rgb, (w, h)).into_drawing_area();
+    let style = ("sans-serif", size).into_font().color(&WHITE);
+    let shadow = ("sans-serif", size).into_font().color(&BLACK);
+    let y = (h - size - 6) as i32;
+    root.draw(&Text::new(text.to_string(), (9, y + 1), shadow))
+        .map_err(|e| anyhow::anyhow!("overlay: {e}"))?;
+    root.draw(&Text::new(text.to_string(), (8, y), style))
+        .map_err(|e| anyhow::anyhow!("overlay: {e}"))?;
+    root.present()
+        .map_err(|e| anyhow::anyhow!("overlay: {e}"))?;
+    Ok(())
 }
 
 /// A thin bar along the top: green while the success criterion holds, grey otherwise.

@@ -22,6 +22,8 @@ pub struct World {
     /// Per-body flag: touches the ground, refreshed by `refresh_contacts`.
     ground_contact: Vec<bool>,
     bad_qacc_seen: i32,
+    /// Wall-clock time spent inside MuJoCo's step, for `getup bench`'s task overhead.
+    physics_time: std::time::Duration,
 }
 
 impl World {
@@ -37,9 +39,15 @@ impl World {
             torques: vec![0.0; dof],
             ground_contact: vec![false; nbody],
             bad_qacc_seen: 0,
+            physics_time: std::time::Duration::ZERO,
         };
         w.data.forward();
         w
+    }
+
+    /// Total wall-clock time spent in MuJoCo's physics step by this world.
+    pub fn physics_time(&self) -> std::time::Duration {
+        self.physics_time
     }
 
     pub fn timestep(&self) -> f64 {
@@ -155,7 +163,9 @@ impl World {
         for (j, &t) in r.joints.iter().zip(&self.torques) {
             applied[j.dof] = t;
         }
+        let t = std::time::Instant::now();
         self.data.step();
+        self.physics_time += t.elapsed();
         self.health()
     }
 
