@@ -2,7 +2,7 @@
 //! each body segment, orientation error and base height with the three phases marked, and the
 //! hardware feasibility of joint torques, velocities and powers over several runs.
 
-use crate::eval::{EVAL_SEED_BASE, eval_task, policy_info};
+use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
 use crate::plot::{contact_timeline, feasibility_chart, phase_chart};
 use anyhow::{Context, Result};
 use getup_rl::{Env, Policy};
@@ -46,13 +46,13 @@ pub struct Analysis {
 /// Records `runs` episodes from seeded starts and writes the analysis into `out`.
 pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let info = policy_info(policy)?;
-    let robot = crate::load_robot(&info.robot)?;
-    let task = eval_task(&info.task, init);
-    let mut env =
-        FallRecovery::new(robot.clone(), task.clone(), init.clone()).map_err(anyhow::Error::msg)?;
-    let mut pol =
-        Policy::load(policy, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?;
+    let PolicyEnv {
+        robot,
+        task,
+        mut env,
+        policy: mut pol,
+        ..
+    } = policy_env(policy, init)?;
     // Every body that can touch the ground, feet last, in model order.
     let mut bodies: Vec<usize> = robot.upper_body.clone();
     for &f in &robot.feet {
@@ -157,25 +157,11 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
     let rows = feasibility(&names, &torque_limits, &velocity_limits, &peaks);
     let md = feasibility_markdown(&spec.name, &rows, runs);
     std::fs::write(out.join("feasibility.md"), &md)?;
-    let mut fcsv = String::from(
-        "joint,torque_mean,torque_std,torque_limit,velocity_mean,velocity_std,velocity_limit,power_mean,power_std,power_limit\n",
-    );
+    let mut w = csv::Writer::from_path(out.join("feasibility.csv"))?;
     for r in &rows {
-        fcsv += &format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
-            r.joint,
-            r.torque_mean,
-            r.torque_std,
-            r.torque_limit,
-            r.velocity_mean,
-            r.velocity_std,
-            r.velocity_limit,
-            r.power_mean,
-            r.power_std,
-            r.power_limit
-        );
+        w.serialize(r)?;
     }
-    std::fs::write(out.join("feasibility.csv"), fcsv)?;
+    w.flush()?;
     feasibility_chart(
         &out.join("feasibility.png"),
         &format!(

@@ -102,6 +102,31 @@ pub fn policy_info(dir: &Path) -> Result<PolicyInfo> {
     })
 }
 
+/// A policy with the environment it acts in, as trained, on flat ground.
+pub struct PolicyEnv {
+    pub robot: Arc<Robot>,
+    pub task: TaskConfig,
+    pub env: FallRecovery,
+    pub policy: Policy,
+}
+
+/// Loads a policy folder and builds its robot's environment, starting from `init`.
+pub fn policy_env(policy: &Path, init: &InitMode) -> Result<PolicyEnv> {
+    let info = policy_info(policy)?;
+    let robot = load_robot(&info.robot)?;
+    let task = eval_task(&info.task, init);
+    let env =
+        FallRecovery::new(robot.clone(), task.clone(), init.clone()).map_err(anyhow::Error::msg)?;
+    let policy =
+        Policy::load(policy, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?;
+    Ok(PolicyEnv {
+        robot,
+        task,
+        env,
+        policy,
+    })
+}
+
 /// The task a policy was trained on, set up for evaluation from `init`: RSI starts settle first.
 pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     let mut task = policy_task.clone();

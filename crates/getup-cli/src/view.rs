@@ -2,11 +2,11 @@
 //! A panel offers "New fall" (also MuJoCo's Backspace reset) and "Push"; MuJoCo's own mouse
 //! perturbation (double-click a body, Ctrl + right drag) pushes anywhere.
 
-use crate::eval::{EVAL_SEED_BASE, eval_task, policy_info};
+use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
 use anyhow::{Result, anyhow};
-use getup_rl::{Env, Policy};
+use getup_rl::Env;
 use getup_sim::mujoco_rs::viewer::{MjViewer, egui};
-use getup_task::{FallRecovery, InitMode, Push};
+use getup_task::{InitMode, Push};
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
