@@ -13,13 +13,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 pub fn view(policy: &Path, init: &InitMode, push_impulse_per_kg: f64) -> Result<()> {
-    let info = policy_info(policy)?;
-    let robot = crate::load_robot(&info.robot)?;
-    let task = eval_task(&info.task, init);
-    let mut env =
-        FallRecovery::new(robot.clone(), task.clone(), init.clone()).map_err(anyhow::Error::msg)?;
-    let mut pol =
-        Policy::load(policy, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?;
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        anyhow::bail!(
+            "getup view needs a display (DISPLAY or WAYLAND_DISPLAY is unset); headless, use `getup render --policy {}`",
+            policy.display()
+        );
+    }
+    let PolicyEnv {
+        robot,
+        task,
+        mut env,
+        policy: mut pol,
+    } = policy_env(policy, init)?;
     let mut viewer =
         MjViewer::launch_passive(&robot.model, 0).map_err(|e| anyhow!("viewer: {e:?}"))?;
     let new_fall = Arc::new(AtomicBool::new(false));
