@@ -108,7 +108,6 @@ pub fn plot_curve(path: &Path, robot: &str, rows: &[CurveRow]) -> Result<()> {
 }
 
 pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Result<()> {
-    let robot = load_robot(&cfg.robot)?;
     let ckpt = out.join("checkpoint");
     let config_path = out.join("config.toml");
     let curve_path = out.join("curve.csv");
@@ -132,6 +131,8 @@ pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Resu
             .with_context(|| format!("writing {}", config_path.display()))?;
         cfg
     };
+    // The robot of the run itself: on --resume, the one its config.toml names.
+    let robot = load_robot(&cfg.robot)?;
     let envs = (0..cfg.learner.num_envs)
         .map(|_| make_env(&cfg, &robot))
         .collect::<Result<Vec<_>>>()?;
@@ -155,8 +156,9 @@ pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Resu
         rows = read_curve(&curve_path)?;
         rows.truncate(saved_episodes);
         eprintln!(
-            "resumed {} at episode {saved_episodes}, {} transitions",
+            "resumed {} ({}) at episode {saved_episodes}, {} transitions",
             out.display(),
+            robot.name(),
             learner.transitions
         );
     }

@@ -83,10 +83,11 @@ fn tiny_training_run_writes_its_evidence_and_resumes() {
     std::fs::remove_dir_all(&dir).ok();
     let d = dir.to_str().unwrap();
     let cfg = dir.with_extension("toml");
-    // A run small enough for a test: few envs, short episodes of samples, tiny networks.
+    // A run small enough for a test: few envs, short episodes of samples, tiny networks. Not the
+    // default robot, so that a resume must take the robot from the run, not from the defaults.
     std::fs::write(
         &cfg,
-        r#"robot = "a1"
+        r#"robot = "spotmicro"
 init = "ksi"
 seed = 0
 samples_per_episode = 200
@@ -141,11 +142,9 @@ replay_capacity = 5000
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--resume"));
     // Resume continues to episode 3.
     let res = getup(&["train", "--out", d, "--episodes", "3", "--resume"]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(res.status.success(), "{err}");
+    assert!(err.contains("(spotmicro) at episode 2"), "{err}");
     let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
     assert_eq!(curve.lines().count(), 4, "header + 3 episodes:\n{curve}");
     std::fs::remove_dir_all(&dir).ok();
