@@ -179,7 +179,11 @@ pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Resu
     bar.set_position(rows.len() as u64);
     let start = Instant::now();
     let elapsed = |s: &Instant| wall_offset + s.elapsed().as_secs_f64();
-    let mut best = f64::NEG_INFINITY;
+    // The best test rollout so far, also across a resume: `best/` only ever gets better.
+    let mut best = rows
+        .iter()
+        .map(|r| r.test_return)
+        .fold(f64::NEG_INFINITY, f64::max);
     loop {
         let done = match budget {
             Budget::Episodes(n) => rows.len() >= n,
