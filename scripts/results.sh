@@ -11,14 +11,16 @@ for sweep in terrain friction push; do
   $getup robustness --policy "$a1" --sweep "$sweep" --runs 20 --out results/a1-ksi/robustness
 done
 $getup analyze --policy "$a1" --runs 10 --out results/a1-ksi/analysis
-$getup render --policy "$a1" --init posture:supine --seconds 6 --out results/a1-ksi/supine.gif \
-  --strip results/a1-ksi/supine.png --width 480 --height 360
-$getup render --policy "$a1" --init rsi --seed 3 --seconds 6 --out results/a1-ksi/fall.gif \
-  --width 480 --height 360
+$getup render --policy "$a1" --init posture:supine --seconds 5 --fps 10 --out results/a1-ksi/supine.gif \
+  --strip results/a1-ksi/supine.png --width 320 --height 240
+$getup render --policy "$a1" --init rsi --seed 3 --seconds 5 --fps 10 --out results/a1-ksi/fall.gif \
+  --width 320 --height 240
 for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
   p="results/$robot/policy"
   [ -f "$p/policy.json" ] || continue
   $getup eval --policy "$p" --runs 20 --json "results/$robot/eval-rsi-20.json" | tail -n 1
-  $getup render --policy "$p" --init posture:supine --seconds 6 --out "results/$robot/supine.gif" \
-    --strip "results/$robot/supine.png" --width 480 --height 360
+  # Snapshots only in results/ (GIFs of every robot would weigh the repository down).
+  mkdir -p runs
+  $getup render --policy "$p" --init posture:supine --seconds 8 --fps 10 --out "runs/$robot-supine.gif" \
+    --strip "results/$robot/supine.png" --strip-frames 5 --width 320 --height 240
 done
