@@ -84,25 +84,32 @@ impl<E: Env> VecEnv<E> {
             .map_or(1, |t| t.get())
             .min(n);
         let chunk = n.div_ceil(threads);
-        std::thread::scope(|scope| {
-            let work = self
-                .envs
-                .chunks_mut(chunk)
-                .zip(actions.chunks(chunk * a))
-                .zip(next_obs.chunks_mut(chunk * d))
-                .zip(out.chunks_mut(chunk));
-            for (((envs, acts), obs), outs) in work {
-                scope.spawn(move || {
-                    for (k, env) in envs.iter_mut().enumerate() {
-                        let s = env.step(&acts[k * a..(k + 1) * a], &mut obs[k * d..(k + 1) * d]);
-                        outs[k] = VecStep {
-                            step: s,
-                            reset: s.done(),
-                        };
-                    }
-                });
+        let step_chunk = |envs: &mut [E], acts: &[f32], obs: &mut [f32], outs: &mut [VecStep]| {
+            for (k, env) in envs.iter_mut().enumerate() {
+                let s = env.step(&acts[k * a..(k + 1) * a], &mut obs[k * d..(k + 1) * d]);
+                outs[k] = VecStep {
+                    step: s,
+                    reset: s.done(),
+                };
             }
-        });
+        };
+        if threads == 1 {
+            // One chunk: step here, without handing work to another thread.
+            step_chunk(&mut self.envs, actions, next_obs, out);
+        } else {
+            // A rayon pool measured no faster here than scoped threads (noisy machine); kept simple.
+            std::thread::scope(|scope| {
+                let work = self
+                    .envs
+                    .chunks_mut(chunk)
+                    .zip(actions.chunks(chunk * a))
+                    .zip(next_obs.chunks_mut(chunk * d))
+                    .zip(out.chunks_mut(chunk));
+                for (((envs, acts), obs), outs) in work {
+                    scope.spawn(move || step_chunk(envs, acts, obs, outs));
+                }
+            });
+        }
         for i in 0..n {
             if out[i].reset {
                 self.reset_one(i);
