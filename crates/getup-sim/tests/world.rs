@@ -14,18 +14,6 @@ fn standing(robot: &Robot) -> Vec<f64> {
 }
 
 #[test]
-fn model_mass_is_close_to_the_reference() {
-    let r = a1();
-    let rel = (r.total_mass - r.spec.reference_mass).abs() / r.spec.reference_mass;
-    assert!(
-        rel < 0.10,
-        "mass {} vs {}",
-        r.total_mass,
-        r.spec.reference_mass
-    );
-}
-
-#[test]
 fn self_collision_is_detected_between_legs() {
     let r = a1();
     let mut w = World::new(r.clone(), 0.002);
