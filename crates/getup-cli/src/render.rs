@@ -5,6 +5,7 @@ use crate::load_robot;
 use anyhow::{Context, Result, bail};
 use getup_rl::{Env, Policy};
 use getup_sim::render::{Camera, Frame};
+use getup_task::analysis::{Phase, orientation_error};
 use getup_task::{FallRecovery, InitMode, TaskConfig};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -136,10 +137,12 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
     let mut phase = Phase::SelfRighting;
     let success_height = robot.spec.base.success_height;
     for k in 0..=steps {
-        let st = env.status();
-        let upright = getup_task::analysis::orientation_error(env.world().gravity_in_base())
-            < task.success_max_tilt;
-        phase = phase.next(upright, upright && st.base_height >= success_height);
+        phase = phase.next(
+            orientation_error(env.world().gravity_in_base()),
+            env.status().base_height,
+            task.success_max_tilt,
+            success_height,
+        );
         if k % every == 0 {
             let mut f = camera.render(env.world_mut()).map_err(anyhow::Error::msg)?;
             mark_status(&mut f, success);
@@ -178,33 +181,6 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
         write_strip(strip, &frames, args.strip_frames)?;
     }
     Ok(frames.len())
-}
-
-/// The recovery phase shown in the overlay (IV.C), advancing only forwards.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Phase {
-    SelfRighting,
-    StandingUp,
-    Stabilising,
-}
-
-impl Phase {
-    fn next(self, upright: bool, up: bool) -> Phase {
-        match self {
-            Phase::SelfRighting if up => Phase::Stabilising,
-            Phase::SelfRighting if upright => Phase::StandingUp,
-            Phase::StandingUp if up => Phase::Stabilising,
-            p => p,
-        }
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Phase::SelfRighting => "self-righting",
-            Phase::StandingUp => "standing up",
-            Phase::Stabilising => "stabilisation",
-        }
-    }
 }
 
 /// Writes `text` into the frame's lower left corner (embedded DejaVu Sans via plotters).

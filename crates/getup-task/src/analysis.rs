@@ -14,6 +14,42 @@ pub struct Phases {
     pub standing_end: Option<f64>,
 }
 
+/// The phase a recovery is in (IV.C); it only ever advances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Phase {
+    SelfRighting,
+    StandingUp,
+    Stabilising,
+}
+
+impl Phase {
+    /// The phase after one more sample: upright once the orientation error is below the tilt
+    /// limit, up once upright at the success height.
+    pub fn next(
+        self,
+        orientation_error: f64,
+        base_height: f64,
+        max_tilt: f64,
+        success_height: f64,
+    ) -> Phase {
+        let upright = orientation_error < max_tilt;
+        let up = upright && base_height >= success_height;
+        match self {
+            Phase::SelfRighting | Phase::StandingUp if up => Phase::Stabilising,
+            Phase::SelfRighting if upright => Phase::StandingUp,
+            p => p,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::SelfRighting => "self-righting",
+            Phase::StandingUp => "standing up",
+            Phase::Stabilising => "stabilisation",
+        }
+    }
+}
+
 /// Finds the phase boundaries in a trace sampled at `times` (s).
 pub fn detect_phases(
     times: &[f64],
@@ -22,14 +58,26 @@ pub fn detect_phases(
     max_tilt: f64,
     success_height: f64,
 ) -> Phases {
-    let upright = |k: usize| orientation_error[k] < max_tilt;
-    let righting = (0..times.len()).find(|&k| upright(k));
-    let standing = righting
-        .and_then(|r| (r..times.len()).find(|&k| upright(k) && base_height[k] >= success_height));
-    Phases {
-        righting_end: righting.map(|k| times[k]),
-        standing_end: standing.map(|k| times[k]),
+    let mut phases = Phases {
+        righting_end: None,
+        standing_end: None,
+    };
+    let mut phase = Phase::SelfRighting;
+    for k in 0..times.len() {
+        phase = phase.next(
+            orientation_error[k],
+            base_height[k],
+            max_tilt,
+            success_height,
+        );
+        if phase != Phase::SelfRighting && phases.righting_end.is_none() {
+            phases.righting_end = Some(times[k]);
+        }
+        if phase == Phase::Stabilising && phases.standing_end.is_none() {
+            phases.standing_end = Some(times[k]);
+        }
     }
+    phases
 }
 
 /// Angle between the base's up axis and the world's (rad), from the gravity vector in the base
