@@ -2,7 +2,7 @@
 
 use crate::load_robot;
 use anyhow::Result;
-use getup_rl::{Batch, Env, Sac, SacConfig, VecEnv};
+use getup_rl::{Batch, Env, Sac, SacConfig, VecEnv, floor};
 use getup_task::{FallRecovery, InitMode, TaskConfig};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -153,11 +153,26 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     }
     let robot = load_robot(&robots[0])?;
     let (d, a) = (getup_task::observation_size(&robot), robot.dof());
+    let hidden = SacConfig::default().hidden;
     for batch in [128, 256] {
         let rate = update_rate(d, a, batch, seconds);
+        let gemms = floor::sac_update_gemms(d, a, &hidden, batch);
+        let floor_of = |k| floor::time_gemms(k, &gemms, seconds / 2.0);
+        let (mm, gm) = (
+            floor_of(floor::Kernel::MatrixMultiply),
+            floor_of(floor::Kernel::Gemm),
+        );
+        let best = mm.min(gm);
         println!(
-            "SAC update ({d} obs, {a} act, 2x256), batch {batch}: {rate:.1} updates/s ({:.2} ms each)",
-            1000.0 / rate
+            "SAC update ({d} obs, {a} act, {hidden:?}), batch {batch}: {rate:.1} updates/s ({:.2} ms each); \
+             its {} products ({:.0} M multiply-adds) on one thread take {:.2} ms with matrixmultiply, \
+             {:.2} ms with gemm: the update is {:.2}x that floor",
+            1000.0 / rate,
+            gemms.len(),
+            floor::total_macs(&gemms) as f64 / 1e6,
+            1000.0 * mm,
+            1000.0 * gm,
+            1.0 / (rate * best),
         );
     }
     println!(

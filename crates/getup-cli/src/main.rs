@@ -134,9 +134,12 @@ enum Command {
         policy: PathBuf,
         #[arg(long, default_value = "rsi")]
         init: InitMode,
-        /// Impulse of the Push button per robot mass (N s/kg).
+        /// Impulse of the Push button (or key P) per robot mass (N s/kg).
         #[arg(long, default_value_t = 1.0)]
         push: f64,
+        /// Close the viewer after this many seconds (for scripted checks and screen recordings).
+        #[arg(long)]
+        seconds: Option<f64>,
     },
     /// Contact sequence, recovery phases and joint torque/velocity/power of a policy's runs
     /// (IV.C-D, IV.F): PNG plots, CSV, JSON and a markdown table.
@@ -200,6 +203,10 @@ struct TrainArgs {
     /// Continue the run in --out from its last checkpoint (its config.toml is used).
     #[arg(long)]
     resume: bool,
+    /// Stop at the first successful deterministic test rollout (the end-to-end benchmark:
+    /// wall-clock until the robot first stands), or at the budget if that comes first.
+    #[arg(long)]
+    until_stands: bool,
     /// A TOML file with any of the run's settings (see a run's config.toml); flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -241,19 +248,26 @@ pub(crate) fn default_train_config(
 }
 
 fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
+    let defaults = default_train_config(
+        &args.start.robot,
+        args.start.init.clone(),
+        args.start.seed,
+        args.fixed_entropy,
+    );
     let mut cfg = match &args.config {
+        // The file's settings over the defaults: it needs to name only what it changes.
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            toml::from_str(&text)
+            let file: toml::Table =
+                toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
+            let mut merged = toml::Table::try_from(&defaults)?;
+            overlay(&mut merged, file);
+            toml::Value::Table(merged)
+                .try_into()
                 .with_context(|| format!("{}: not a training config", path.display()))?
         }
-        None => default_train_config(
-            &args.start.robot,
-            args.start.init.clone(),
-            args.start.seed,
-            args.fixed_entropy,
-        ),
+        None => defaults,
     };
     cfg.learner.seed = cfg.seed;
     if let Some(n) = args.num_envs {
@@ -266,6 +280,21 @@ fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
         cfg.learner.updates_per_step = u;
     }
     Ok(cfg)
+}
+
+/// Writes `over` onto `base`, table by table. A table with a `mode` key (a tagged choice such as
+/// `[sac.entropy]`) replaces the default whole, so no field of the other mode is left behind.
+fn overlay(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) if !o.contains_key("mode") => {
+                overlay(b, o)
+            }
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
+    }
 }
 
 pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
@@ -330,7 +359,12 @@ fn main() -> Result<()> {
         } => train::plot_runs(&curves, &labels, &x, &y, &out, &title),
         Command::Bench { robots, seconds } => bench::bench(&robots, seconds),
         #[cfg(feature = "viewer")]
-        Command::View { policy, init, push } => view::view(&policy, &init, push),
+        Command::View {
+            policy,
+            init,
+            push,
+            seconds,
+        } => view::view(&policy, &init, push, seconds),
         Command::Analyze {
             policy,
             runs,
@@ -422,7 +456,7 @@ fn main() -> Result<()> {
                 (None, Some(m)) => train::Budget::Minutes(m),
                 (None, None) => train::Budget::Minutes(30.0),
             };
-            train::train(cfg, &args.out, budget, args.resume)
+            train::train(cfg, &args.out, budget, args.resume, args.until_stands)
         }
     }
 }

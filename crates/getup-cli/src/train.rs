@@ -107,7 +107,13 @@ pub fn plot_curve(path: &Path, robot: &str, rows: &[CurveRow]) -> Result<()> {
     )
 }
 
-pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Result<()> {
+pub fn train(
+    cfg: TrainConfig,
+    out: &Path,
+    budget: Budget,
+    resume: bool,
+    until_stands: bool,
+) -> Result<()> {
     let ckpt = out.join("checkpoint");
     let config_path = out.join("config.toml");
     let curve_path = out.join("curve.csv");
@@ -240,6 +246,9 @@ pub fn train(cfg: TrainConfig, out: &Path, budget: Budget, resume: bool) -> Resu
         }
         if rows.len() % cfg.checkpoint_every == 0 {
             save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
+        }
+        if until_stands && test_success {
+            break;
         }
     }
     save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;

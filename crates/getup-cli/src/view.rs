@@ -1,6 +1,7 @@
 //! `getup view`: the interactive MuJoCo viewer running a policy live (cargo feature `viewer`).
-//! A panel offers "New fall" (also MuJoCo's Backspace reset) and "Push"; MuJoCo's own mouse
-//! perturbation (double-click a body, Ctrl + right drag) pushes anywhere.
+//! A panel offers "New fall" (also MuJoCo's Backspace reset) and "Push" (also key P); MuJoCo's
+//! own mouse perturbation (double-click a body, Ctrl + right drag) pushes anywhere. Each new fall
+//! and push is logged on stderr.
 
 use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
 use anyhow::{Result, anyhow};
@@ -8,11 +9,16 @@ use getup_rl::Env;
 use getup_sim::mujoco_rs::viewer::{MjViewer, egui};
 use getup_task::{InitMode, Push};
 use std::path::Path;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-pub fn view(policy: &Path, init: &InitMode, push_impulse_per_kg: f64) -> Result<()> {
+pub fn view(
+    policy: &Path,
+    init: &InitMode,
+    push_impulse_per_kg: f64,
+    close_after_seconds: Option<f64>,
+) -> Result<()> {
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         anyhow::bail!(
             "getup view needs a display (DISPLAY or WAYLAND_DISPLAY is unset); headless, use `getup render --policy {}`",
@@ -29,18 +35,22 @@ pub fn view(policy: &Path, init: &InitMode, push_impulse_per_kg: f64) -> Result<
         MjViewer::launch_passive(&robot.model, 0).map_err(|e| anyhow!("viewer: {e:?}"))?;
     let new_fall = Arc::new(AtomicBool::new(false));
     let push = Arc::new(AtomicBool::new(false));
+    let status = Arc::new(Mutex::new(String::new()));
     {
-        let (new_fall, push) = (new_fall.clone(), push.clone());
+        let (new_fall, push, status) = (new_fall.clone(), push.clone(), status.clone());
         let name = robot.name().to_string();
         viewer.add_ui_callback(move |ui, _state| {
             egui::Window::new("getup").show(ui.ctx(), |ui| {
                 ui.label(format!("{name}: {}", policy_label()));
+                ui.label(status.lock().map_or_else(|_| String::new(), |s| s.clone()));
                 if ui.button("New fall").clicked() {
                     new_fall.store(true, Ordering::Relaxed);
                 }
+                let key_p = ui.input(|i| i.key_pressed(egui::Key::P));
                 if ui
-                    .button(format!("Push ({push_impulse_per_kg} N s/kg)"))
+                    .button(format!("Push ({push_impulse_per_kg} N s/kg, key P)"))
                     .clicked()
+                    || key_p
                 {
                     push.store(true, Ordering::Relaxed);
                 }
@@ -52,13 +62,18 @@ pub fn view(policy: &Path, init: &InitMode, push_impulse_per_kg: f64) -> Result<
     env.reset(seed, &mut obs);
     let dt = Duration::from_secs_f64(1.0 / task.policy_hz);
     let mut last_time = env.world().time();
-    while viewer.running() {
+    let opened = Instant::now();
+    let open = |viewer: &MjViewer| {
+        viewer.running() && close_after_seconds.is_none_or(|s| opened.elapsed().as_secs_f64() < s)
+    };
+    while open(&viewer) {
         let tick = Instant::now();
         // Backspace in the viewer resets MuJoCo's data: time runs backwards.
         if new_fall.swap(false, Ordering::Relaxed) || env.world().time() < last_time {
             seed += 1;
             env.set_push(None);
             env.reset(seed, &mut obs);
+            eprintln!("new fall (start seed {seed})");
         }
         if push.swap(false, Ordering::Relaxed) {
             let now = env.steps() as f64 / task.policy_hz;
@@ -68,10 +83,20 @@ pub fn view(policy: &Path, init: &InitMode, push_impulse_per_kg: f64) -> Result<
                 now,
                 crate::eval::PUSH_SECONDS,
             )));
+            eprintln!("push of {push_impulse_per_kg} N s/kg at {now:.2} s");
         }
         let a = pol.act(&obs);
         env.step(&a, &mut obs);
         last_time = env.world().time();
+        let st = env.status();
+        if let Ok(mut s) = status.lock() {
+            *s = format!(
+                "t {:.1} s, base {:.2} m: {}",
+                env.steps() as f64 / task.policy_hz,
+                st.base_height,
+                if st.success { "standing" } else { "recovering" }
+            );
+        }
         viewer.sync_data(env.world_mut().data_mut());
         viewer.render().map_err(|e| anyhow!("viewer: {e:?}"))?;
         if let Some(rest) = dt.checked_sub(tick.elapsed()) {

@@ -220,3 +220,98 @@ replay_capacity = 2000
     assert!(again.status.success());
     assert_eq!(text.matches("done already").count(), 2, "{text}");
 }
+
+#[test]
+fn until_stands_stops_at_the_first_successful_test_rollout() {
+    // A user's robot outside robots/: A1 whose test rollout starts standing, so that the
+    // untrained policy (mean actions hold the standing posture) succeeds at once.
+    let dir = std::env::temp_dir().join(format!("getup-cli-stands-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let robot = dir.join("a1-standing-test");
+    std::fs::create_dir_all(&robot).unwrap();
+    let a1 = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1");
+    std::fs::copy(a1.join("a1.xml"), robot.join("a1.xml")).unwrap();
+    let spec = std::fs::read_to_string(a1.join("robot.toml")).unwrap();
+    // Success asks only for feet-only contact: any height (below), any tilt ([task] below).
+    let spec = spec
+        .replace(
+            "[initial_states]\n",
+            "[initial_states]\ntest_posture = \"standing\"\n",
+        )
+        .replace("success_height = 0.25", "success_height = 0.01");
+    std::fs::write(robot.join("robot.toml"), spec).unwrap();
+    let cfg = dir.join("run.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            r#"robot = "{}"
+samples_per_episode = 100
+[task]
+success_max_tilt = 3.2
+[learner]
+num_envs = 1
+warmup_steps = 100
+updates_per_step = 0.01
+[sac]
+hidden = [16, 16]
+batch_size = 16
+replay_capacity = 1000
+"#,
+            robot.display()
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.join("run");
+    let (cfg_arg, out_arg) = (cfg.to_str().unwrap(), out_dir.to_str().unwrap());
+    let run = |extra: &[&str]| {
+        let mut a = vec!["train", "--config", cfg_arg, "--out", out_arg];
+        a.extend_from_slice(extra);
+        getup(&a)
+    };
+    let out = run(&["--episodes", "3", "--until-stands"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let curve = std::fs::read_to_string(out_dir.join("curve.csv")).unwrap();
+    assert_eq!(curve.lines().count(), 2, "header + 1 episode:\n{curve}");
+    assert!(curve.lines().nth(1).unwrap().contains(",true,"), "{curve}");
+    // Without the flag the same run goes on to its budget.
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    let out = run(&["--episodes", "2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let curve = std::fs::read_to_string(out_dir.join("curve.csv")).unwrap();
+    assert_eq!(curve.lines().count(), 3, "header + 2 episodes:\n{curve}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_training_config_names_only_what_it_changes_and_typos_are_named() {
+    let dir = std::env::temp_dir().join(format!("getup-cli-cfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("typo.toml");
+    std::fs::write(&cfg, "[sac]\nhiden = [64, 64]\n").unwrap();
+    let out_dir = dir.join("run");
+    let out = getup(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("typo.toml") && err.contains("hiden"), "{err}");
+    assert!(
+        !out_dir.join("curve.csv").exists(),
+        "nothing is trained on a bad config"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod env;
+pub mod floor;
 pub mod learner;
 pub mod nets;
 pub mod normalizer;
