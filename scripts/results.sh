@@ -18,7 +18,7 @@ $getup render --policy "$a1" --init rsi --seed 3 --seconds 5 --fps 10 --out resu
 for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
   p="results/$robot/policy"
   [ -f "$p/policy.json" ] || continue
-  $getup eval --policy "$p" --runs 20 --json "results/$robot/eval-rsi-20.json" | tail -n 1
+  $getup eval --policy "$p" --runs 60 --json "results/$robot/eval-rsi-60.json" | tail -n 1
   # Snapshots only in results/ (GIFs of every robot would weigh the repository down).
   mkdir -p runs
   $getup render --policy "$p" --init posture:supine --seconds 8 --fps 10 --out "runs/$robot-supine.gif" \
