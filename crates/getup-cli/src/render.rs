@@ -130,7 +130,15 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
     let hold = env.hold_action();
     let mut camera =
         Camera::new(env.world(), args.width, args.height, 0.0).map_err(anyhow::Error::msg)?;
+    // Frames are taken at policy steps, so the frame rate is the policy rate over a whole number.
     let every = (task.policy_hz / args.fps).round().max(1.0) as usize;
+    let actual_fps = task.policy_hz / every as f64;
+    if (actual_fps - args.fps).abs() > 1e-9 {
+        eprintln!(
+            "--fps {}: frames come at policy steps ({} Hz), so the video has {actual_fps:.2} fps",
+            args.fps, task.policy_hz
+        );
+    }
     let steps = (args.seconds * task.policy_hz).round() as usize;
     let mut frames = Vec::new();
     let mut success = false;
@@ -171,11 +179,10 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
             break;
         }
     }
-    let fps = task.policy_hz / every as f64;
     if ext == "gif" {
-        write_gif(&args.out, &frames, fps)?;
+        write_gif(&args.out, &frames, actual_fps)?;
     } else {
-        write_mp4(&args.out, &frames, fps)?;
+        write_mp4(&args.out, &frames, actual_fps)?;
     }
     if let Some(strip) = &args.strip {
         write_strip(strip, &frames, args.strip_frames)?;

@@ -123,3 +123,53 @@ fn postures_picture_has_one_panel_per_key_posture() {
     assert_eq!((info.info().width, info.info().height), (6 * 80, 60));
     std::fs::remove_file(path).ok();
 }
+
+/// MP4 goes through ffmpeg: with it on PATH the video has the frames its length asks for (counted
+/// by ffprobe); without it the error says what to install.
+#[test]
+fn mp4_has_expected_frames_or_names_ffmpeg() {
+    let dir = std::env::temp_dir().join(format!("getup-render-mp4-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mp4 = dir.join("stand.mp4");
+    let out = getup(&[
+        "render",
+        "--robot",
+        "a1",
+        "--init",
+        "posture:standing",
+        "--seconds",
+        "1",
+        "--fps",
+        "5",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--out",
+        mp4.to_str().unwrap(),
+    ]);
+    let has_ffmpeg = std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_ffmpeg {
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("ffmpeg"));
+        return;
+    }
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let probe = std::process::Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args(["-show_entries", "stream=nb_read_frames", "-of", "csv=p=0"])
+        .arg(&mp4)
+        .output()
+        .expect("ffprobe comes with ffmpeg");
+    let frames = String::from_utf8_lossy(&probe.stdout).trim().to_string();
+    // 1 s at 5 fps: 5 frames plus the first one.
+    assert_eq!(frames, "6", "ffprobe: {frames}");
+    std::fs::remove_dir_all(&dir).ok();
+}
