@@ -83,7 +83,21 @@ pub struct PolicyInfo {
     pub task: TaskConfig,
 }
 
-pub fn policy_info(dir: &Path) -> Result<PolicyInfo> {
+/// A policy folder, or a training run's folder: then its `best/` (else its `policy/`).
+pub fn policy_dir(path: &Path) -> PathBuf {
+    let holds_policy = |d: &Path| d.join("policy.json").is_file();
+    if holds_policy(path) {
+        return path.to_path_buf();
+    }
+    ["best", "policy"]
+        .iter()
+        .map(|sub| path.join(sub))
+        .find(|d| holds_policy(d))
+        .unwrap_or_else(|| path.to_path_buf())
+}
+
+pub fn policy_info(path: &Path) -> Result<PolicyInfo> {
+    let dir = &policy_dir(path);
     let meta = getup_rl::checkpoint::read_meta(dir).map_err(anyhow::Error::msg)?;
     let robot = meta.task["robot"]
         .as_str()
@@ -117,8 +131,8 @@ pub fn policy_env(policy: &Path, init: &InitMode) -> Result<PolicyEnv> {
     let task = eval_task(&info.task, init);
     let env =
         FallRecovery::new(robot.clone(), task.clone(), init.clone()).map_err(anyhow::Error::msg)?;
-    let policy =
-        Policy::load(policy, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?;
+    let policy = Policy::load(&info.path, Some((env.obs_dim(), env.act_dim())))
+        .map_err(anyhow::Error::msg)?;
     Ok(PolicyEnv {
         robot,
         task,

@@ -116,9 +116,10 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
             crate::eval::PUSH_SECONDS,
         )
     }));
-    let mut policy = match &args.policy {
-        Some(p) => Some(
-            Policy::load(p, Some((env.obs_dim(), env.act_dim()))).map_err(anyhow::Error::msg)?,
+    let mut policy = match &info {
+        Some(i) => Some(
+            Policy::load(&i.path, Some((env.obs_dim(), env.act_dim())))
+                .map_err(anyhow::Error::msg)?,
         ),
         None => None,
     };

@@ -277,6 +277,24 @@ replay_capacity = 1000
     let curve = std::fs::read_to_string(out_dir.join("curve.csv")).unwrap();
     assert_eq!(curve.lines().count(), 2, "header + 1 episode:\n{curve}");
     assert!(curve.lines().nth(1).unwrap().contains(",true,"), "{curve}");
+    // A run's folder stands for its best policy.
+    let json = dir.join("eval.json");
+    let eval = getup(&[
+        "eval",
+        "--policy",
+        out_arg,
+        "--runs",
+        "1",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        eval.status.success(),
+        "{}",
+        String::from_utf8_lossy(&eval.stderr)
+    );
+    let report = std::fs::read_to_string(&json).unwrap();
+    assert!(report.contains("run/best"), "{report}");
     // Without the flag the same run goes on to its budget.
     std::fs::remove_dir_all(&out_dir).unwrap();
     let out = run(&["--episodes", "2"]);
