@@ -173,3 +173,23 @@ fn mp4_has_expected_frames_or_names_ffmpeg() {
     assert_eq!(frames, "6", "ffprobe: {frames}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_policy_for_another_robot_is_refused_by_name() {
+    let policy =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results/a1-ksi/policy");
+    let out_file = std::env::temp_dir().join(format!("getup-other-{}.gif", std::process::id()));
+    let out = getup(&[
+        "render",
+        "--policy",
+        policy.to_str().unwrap(),
+        "--robot",
+        "b1",
+        "--out",
+        out_file.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("policy is for robot `a1`, not `b1`"), "{err}");
+    assert!(!out_file.exists(), "nothing written");
+}
