@@ -15,6 +15,11 @@ $getup render --policy "$a1" --init posture:supine --seconds 5 --fps 10 --out re
   --strip results/a1-ksi/supine.png --width 320 --height 240
 $getup render --policy "$a1" --init rsi --seed 3 --seconds 5 --fps 10 --out results/a1-ksi/fall.gif \
   --width 320 --height 240
+sm=results/spotmicro/policy
+for sweep in terrain friction push; do
+  $getup robustness --policy "$sm" --sweep "$sweep" --runs 20 --out results/spotmicro/robustness
+done
+$getup analyze --policy "$sm" --runs 10 --out results/spotmicro/analysis
 for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
   p="results/$robot/policy"
   [ -f "$p/policy.json" ] || continue
