@@ -207,7 +207,9 @@ struct TrainArgs {
     /// wall-clock until the robot first stands), or at the budget if that comes first.
     #[arg(long)]
     until_stands: bool,
-    /// A TOML file with any of the run's settings (see a run's config.toml); flags override it.
+    /// A TOML file with any of the run's settings (see a run's config.toml), laid over the defaults
+    /// that --robot, --init, --seed and --fixed-entropy pick; --num-envs, --samples-per-episode and
+    /// --updates-per-step override it.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Parallel environments.
