@@ -67,12 +67,13 @@ ROBOTS = {
   knee [0.6981, 2.7925] in their convention; here hip pitch and knee are mirrored into A1's
   convention: thigh [-0.3491, 2.7925], calf [-2.7925, -0.6981]). Leg lengths, link masses and
   inertias are estimates chosen to be physically consistent for a 70 kg quadruped of B1's class:
-  trunk 0.75 x 0.35 x 0.18 m, 0.38 m thigh and calf, hips at (+/-0.36, +/-0.09), inertias of
-  uniform-density primitives.""",
+  trunk 0.75 x 0.35 x 0.18 m, 0.38 m thigh and calf, hips at (+/-0.36, +/-0.09), thighs 0.14 m
+  further out (clear of the trunk's side: at 0.12 the thigh capsule cut 5 mm into the trunk box and
+  the two pushed on each other in every posture), inertias of uniform-density primitives.""",
         trunk=dict(size=(0.375, 0.175, 0.09), mass=46.0, inertia=None, com=(0, 0, 0)),
         hip_xy=(0.36, 0.09),
         hip=dict(mass=2.0, radius=0.08, length=0.05),
-        thigh_offset=0.12,
+        thigh_offset=0.14,
         thigh=dict(length=0.38, mass=3.2, radius=0.04),
         calf=dict(length=0.38, mass=0.75, radius=0.025),
         foot=dict(radius=0.04, mass=0.05),

@@ -8,6 +8,10 @@ use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
 use std::path::PathBuf;
 use std::sync::Arc;
 
+// See the workspace Cargo.toml: burn's per-operation buffers page-fault under glibc's malloc.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod analyze;
 mod bench;
 mod eval;

@@ -1,9 +1,9 @@
 //! Soft Actor-Critic (III.D, Table II) with the smoothing loss of III.E, eq. (2)-(3).
 
+use crate::fused::{AdamW, flatten, polyak, unflatten};
 use crate::nets::{Actor, Critic};
 use crate::replay::Batch;
-use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
-use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer};
+use burn::module::{Module, ModuleMapper, Param};
 use burn::prelude::*;
 use burn::tensor::TensorData;
 use rand::SeedableRng;
@@ -150,41 +150,7 @@ impl ScalarAdam {
     }
 }
 
-/// Collects every float parameter, flattened, in visiting order.
-struct Collect(Vec<Tensor<1>>);
-impl ModuleVisitor for Collect {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        let t = param.val().without_autodiff();
-        let n = t.shape().num_elements();
-        self.0.push(t.reshape([n]));
-    }
-}
-
-/// target <- tau * online + (1 - tau) * target, parameter by parameter in visiting order.
-struct Polyak {
-    online: std::vec::IntoIter<Tensor<1>>,
-    tau: f64,
-}
-impl ModuleMapper for Polyak {
-    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        let online = self.online.next().expect("same architecture");
-        let tau = self.tau;
-        param.map(|t| {
-            let dims = t.dims();
-            t.mul_scalar(1.0 - tau) + online.reshape(dims).mul_scalar(tau)
-        })
-    }
-}
-
-/// Polyak averaging of `target` toward `online` (same architecture).
-pub fn soft_update<M: Module>(target: M, online: &M, tau: f64) -> M {
-    let mut c = Collect(Vec::new());
-    online.visit(&mut c);
-    target.map(&mut Polyak {
-        online: c.0.into_iter(),
-        tau,
-    })
-}
+pub use crate::fused::soft_update;
 
 /// Re-draws every parameter as U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (PyTorch's Linear default)
 /// from `rng`. Visiting order is weight then bias of each layer; a bias uses its weight's fan-in.
@@ -257,6 +223,10 @@ impl ActorSampler {
     }
 }
 
+/// Files of the optimiser states in a checkpoint (moments of [`AdamW`]).
+const ACTOR_OPTIM: &str = "actor_optim.bin";
+const CRITIC_OPTIM: &str = "critic_optim.bin";
+
 pub struct Sac {
     pub cfg: SacConfig,
     pub obs_dim: usize,
@@ -266,8 +236,10 @@ pub struct Sac {
     pub actor: Actor,
     pub critic: Critic,
     pub target: Critic,
-    actor_opt: ModuleOptimizer,
-    critic_opt: ModuleOptimizer,
+    actor_opt: AdamW,
+    critic_opt: AdamW,
+    /// The target critic's parameters as one vector (empty: read them from `target`).
+    target_params: Vec<f32>,
     log_alpha: f64,
     alpha_opt: ScalarAdam,
     rng: ChaCha8Rng,
@@ -289,12 +261,7 @@ impl Sac {
             &mut init_rng,
         );
         let target = critic.valid();
-        let opt = || {
-            AdamWConfig::new()
-                .with_epsilon(1e-8)
-                .with_weight_decay(cfg.weight_decay as f32)
-                .init()
-        };
+        let opt = || AdamW::new(1e-8, cfg.weight_decay as f32);
         let log_alpha = match cfg.entropy {
             Entropy::Auto { initial_alpha, .. } => initial_alpha.ln(),
             Entropy::Fixed { alpha } => alpha.ln(),
@@ -304,6 +271,7 @@ impl Sac {
             act_dim,
             actor_opt: opt(),
             critic_opt: opt(),
+            target_params: Vec::new(),
             actor,
             critic,
             target,
@@ -339,25 +307,33 @@ impl Sac {
 
     /// Adam moments of actor and critics (resuming keeps them).
     pub fn save_optimizers(&self, dir: &std::path::Path) -> Result<(), String> {
-        self.actor_opt
-            .save(dir.join("actor_optim.bpk"))
-            .map_err(|e| format!("{e:?}"))?;
-        self.critic_opt
-            .save(dir.join("critic_optim.bpk"))
-            .map_err(|e| format!("{e:?}"))
+        for (file, opt) in [
+            (ACTOR_OPTIM, &self.actor_opt),
+            (CRITIC_OPTIM, &self.critic_opt),
+        ] {
+            opt.save(&dir.join(file))
+                .map_err(|e| format!("{}: {e}", dir.join(file).display()))?;
+        }
+        Ok(())
     }
 
+    /// Loads the optimiser states; call it after the networks were loaded (it also drops the
+    /// flat copies of their parameters, so the next update reads the loaded ones).
     pub fn load_optimizers(&mut self, dir: &std::path::Path) -> Result<(), String> {
-        self.actor_opt = self
-            .actor_opt
-            .clone()
-            .load(dir.join("actor_optim.bpk"))
-            .map_err(|e| format!("actor optimiser: {e:?}"))?;
-        self.critic_opt = self
-            .critic_opt
-            .clone()
-            .load(dir.join("critic_optim.bpk"))
-            .map_err(|e| format!("critic optimiser: {e:?}"))?;
+        self.target_params.clear();
+        self.actor_opt.forget_params();
+        self.critic_opt.forget_params();
+        let sizes = [flatten(&self.actor).len(), flatten(&self.critic).len()];
+        for ((file, opt), n) in [
+            (ACTOR_OPTIM, &mut self.actor_opt),
+            (CRITIC_OPTIM, &mut self.critic_opt),
+        ]
+        .into_iter()
+        .zip(sizes)
+        {
+            opt.load(&dir.join(file), n)
+                .map_err(|e| format!("{}: {e}", dir.join(file).display()))?;
+        }
         Ok(())
     }
 
@@ -421,10 +397,10 @@ impl Sac {
         let q_mean = q1.clone().mean().into_scalar::<f32>() as f64;
         let critic_loss = (q1 - y.clone()).square().mean() + (q2 - y).square().mean();
         let critic_loss_value = critic_loss.clone().into_scalar::<f32>() as f64;
-        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
+        let mut grads = critic_loss.backward();
         self.critic = self
             .critic_opt
-            .step(self.cfg.learning_rate, self.critic.clone(), grads);
+            .step(self.cfg.learning_rate, self.critic.clone(), &mut grads);
 
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         let (mean, raw) = self.actor.forward(obs.clone());
@@ -444,10 +420,10 @@ impl Sac {
         let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean()
             + smoothing.clone().mul_scalar(self.cfg.smoothing);
         let actor_loss_value = actor_loss.clone().into_scalar::<f32>() as f64;
-        let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
+        let mut grads = actor_loss.backward();
         self.actor = self
             .actor_opt
-            .step(self.cfg.learning_rate, self.actor.clone(), grads);
+            .step(self.cfg.learning_rate, self.actor.clone(), &mut grads);
 
         // Temperature: minimise -log_alpha (log pi + target entropy); gradient is -(mean log pi + H).
         let mean_logp = logp.mean().into_scalar::<f32>() as f64;
@@ -457,7 +433,15 @@ impl Sac {
             self.log_alpha -= self.alpha_opt.step(self.cfg.learning_rate, grad);
         }
 
-        self.target = soft_update(self.target.clone(), &self.critic.valid(), self.cfg.tau);
+        if self.target_params.is_empty() {
+            self.target_params = flatten(&self.target);
+        }
+        polyak(
+            &mut self.target_params,
+            self.critic_opt.params(),
+            self.cfg.tau,
+        );
+        self.target = unflatten(self.target.clone(), &self.target_params);
         self.updates += 1;
         UpdateStats {
             critic_loss: critic_loss_value,

@@ -166,3 +166,39 @@ fn humanoids_have_the_graph_of_issue_4() {
         assert!((total - 1.0).abs() < 1e-4, "{name}: weights sum to {total}");
     }
 }
+
+#[test]
+fn standing_is_free_of_self_collision() {
+    for (name, _) in PAPER_ROBOTS {
+        let r = load(name);
+        let mut e = env(&r, "standing");
+        let mut obs = vec![0.0f32; e.obs_dim()];
+        e.reset(0, &mut obs);
+        let a = e.hold_action();
+        for _ in 0..25 {
+            e.step(&a, &mut obs);
+        }
+        // A limb cutting into the trunk pushes on it in every posture (Jueying Pro's thighs did).
+        assert!(
+            !e.world_mut().self_collides(),
+            "{name}: standing self-collides"
+        );
+    }
+}
+
+#[test]
+fn holding_standing_raises_the_large_quadrupeds_from_prone() {
+    // Spotmicro's 3 N m servos cannot push straight up from prone; its policy learns another way.
+    for name in ["a1", "b1", "jueying_pro"] {
+        let r = load(name);
+        let mut e = env(&r, "prone");
+        let mut obs = vec![0.0f32; e.obs_dim()];
+        e.reset(0, &mut obs);
+        let a = posture_action(&e, "standing");
+        let mut last = None;
+        for _ in 0..250 {
+            last = Some(e.step(&a, &mut obs));
+        }
+        assert!(last.unwrap().success, "{name}: {:?}", e.status());
+    }
+}
