@@ -96,13 +96,9 @@ fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64) -> f64 {
         terminal: vec![0.0; batch],
         reference: rand_vec(batch * act),
     };
-    sac.update(&b); // warm-up
-    let (start, mut n) = (Instant::now(), 0usize);
-    while start.elapsed().as_secs_f64() < seconds {
+    1.0 / floor::median_seconds(seconds, || {
         sac.update(&b);
-        n += 1;
-    }
-    per_second(n, start)
+    })
 }
 
 fn inference_latency_us(obs: usize, act: usize) -> f64 {
@@ -164,7 +160,7 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
         );
         let best = mm.min(gm);
         println!(
-            "SAC update ({d} obs, {a} act, {hidden:?}), batch {batch}: {rate:.1} updates/s ({:.2} ms each); \
+            "SAC update ({d} obs, {a} act, {hidden:?}), batch {batch}: {rate:.1} updates/s ({:.2} ms each, median); \
              its {} products ({:.0} M multiply-adds) on one thread take {:.2} ms with matrixmultiply, \
              {:.2} ms with gemm: the update is {:.2}x that floor",
             1000.0 / rate,

@@ -177,7 +177,23 @@ fn run(kernel: Kernel, g: &Gemm, x: &mut Operands) {
     }
 }
 
-/// Seconds per pass over `gemms` with `kernel`, timed over about `seconds`.
+/// Median seconds of one call of `f`, calls timed one by one for about `seconds` after one
+/// warm-up call. The median, not the mean: on a shared machine another tenant's burst lands in a
+/// few calls and would shift a mean.
+pub fn median_seconds(seconds: f64, mut f: impl FnMut()) -> f64 {
+    f();
+    let start = Instant::now();
+    let mut times = Vec::new();
+    while times.is_empty() || start.elapsed().as_secs_f64() < seconds {
+        let t = Instant::now();
+        f();
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// Median seconds per pass over `gemms` with `kernel`, timed over about `seconds`.
 pub fn time_gemms(kernel: Kernel, gemms: &[Gemm], seconds: f64) -> f64 {
     let largest = |f: fn(&Gemm) -> usize| gemms.iter().map(f).max().unwrap_or(0);
     let mut x = Operands {
@@ -185,14 +201,9 @@ pub fn time_gemms(kernel: Kernel, gemms: &[Gemm], seconds: f64) -> f64 {
         b: vec![0.25; largest(|g| g.k * g.n)],
         c: vec![0.0; largest(|g| g.m * g.n)],
     };
-    let pass = |x: &mut Operands| gemms.iter().for_each(|g| run(kernel, g, x));
-    pass(&mut x); // warm-up: caches, kernel dispatch
-    let (start, mut passes) = (Instant::now(), 0usize);
-    while passes == 0 || start.elapsed().as_secs_f64() < seconds {
-        pass(&mut x);
-        passes += 1;
-    }
-    start.elapsed().as_secs_f64() / passes as f64
+    median_seconds(seconds, || {
+        gemms.iter().for_each(|g| run(kernel, g, &mut x))
+    })
 }
 
 #[cfg(test)]

@@ -320,6 +320,13 @@ impl Sac {
     /// Loads the optimiser states; call it after the networks were loaded (it also drops the
     /// flat copies of their parameters, so the next update reads the loaded ones).
     pub fn load_optimizers(&mut self, dir: &std::path::Path) -> Result<(), String> {
+        if !dir.join(ACTOR_OPTIM).exists() && dir.join("actor_optim.bpk").exists() {
+            return Err(format!(
+                "{}: optimiser states of an older getup (burn records, before the fused AdamW); \
+                 resume it with that version, or start a new run",
+                dir.display()
+            ));
+        }
         self.target_params.clear();
         self.actor_opt.forget_params();
         self.critic_opt.forget_params();
