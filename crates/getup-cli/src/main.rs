@@ -184,7 +184,7 @@ enum Command {
 struct StartArgs {
     #[arg(long, default_value = "a1")]
     robot: String,
-    /// ksi, ksi-a, ksi-b, rsi or posture:<name>
+    /// ksi, ksi-a, ksi-b, rsi, ksi+rsi (half random falls, beyond the paper) or posture:<name>
     #[arg(long, default_value = "ksi")]
     init: InitMode,
     #[arg(long, default_value_t = 0)]

@@ -495,8 +495,13 @@ impl Env for FallRecovery {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // A start that goes unstable while settling is redrawn from the same stream.
         for _ in 0..100 {
+            let random_fall = match &self.init {
+                InitMode::Rsi => true,
+                InitMode::KsiRsi => rng.random_bool(0.5),
+                _ => false,
+            };
             let ok = match &self.init {
-                InitMode::Rsi => self.place_random(&mut rng),
+                _ if random_fall => self.place_random(&mut rng),
                 mode => {
                     let candidates: Vec<usize> = mode
                         .postures(&self.world.robot.spec)

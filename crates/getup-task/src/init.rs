@@ -17,6 +17,10 @@ pub enum InitMode {
     KsiB,
     /// Random base roll/pitch and joint angles, dropped from above the ground.
     Rsi,
+    /// Beyond the paper: each episode a random fall or a key posture, with even odds. KSI learns
+    /// to stand from the graph's postures; evaluation starts from random falls, which reach
+    /// configurations between them (B1 lay stuck on its side with its legs spread).
+    KsiRsi,
     /// Always the named key posture.
     Posture(String),
 }
@@ -26,7 +30,7 @@ impl InitMode {
     pub fn postures<'a>(&self, spec: &'a RobotSpec) -> Vec<&'a KeyPosture> {
         let in_a = |p: &&KeyPosture| spec.initial_states.ksi_a.contains(&p.name);
         match self {
-            InitMode::Ksi => spec.postures.iter().collect(),
+            InitMode::Ksi | InitMode::KsiRsi => spec.postures.iter().collect(),
             InitMode::KsiA => spec.postures.iter().filter(in_a).collect(),
             InitMode::KsiB => spec.postures.iter().filter(|p| !in_a(p)).collect(),
             InitMode::Rsi => Vec::new(),
@@ -64,6 +68,7 @@ impl fmt::Display for InitMode {
             InitMode::KsiA => write!(f, "ksi-a"),
             InitMode::KsiB => write!(f, "ksi-b"),
             InitMode::Rsi => write!(f, "rsi"),
+            InitMode::KsiRsi => write!(f, "ksi+rsi"),
             InitMode::Posture(n) => write!(f, "posture:{n}"),
         }
     }
@@ -77,11 +82,12 @@ impl FromStr for InitMode {
             "ksi-a" => InitMode::KsiA,
             "ksi-b" => InitMode::KsiB,
             "rsi" => InitMode::Rsi,
+            "ksi+rsi" => InitMode::KsiRsi,
             other => match other.strip_prefix("posture:") {
                 Some(name) if !name.is_empty() => InitMode::Posture(name.to_string()),
                 _ => {
                     return Err(format!(
-                        "unknown init `{s}`: use ksi, ksi-a, ksi-b, rsi or posture:<name>"
+                        "unknown init `{s}`: use ksi, ksi-a, ksi-b, rsi, ksi+rsi or posture:<name>"
                     ));
                 }
             },

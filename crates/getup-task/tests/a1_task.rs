@@ -215,6 +215,25 @@ fn ksi_draws_every_posture_and_ablations_split_them() {
 }
 
 #[test]
+fn ksi_rsi_mixes_random_falls_with_key_postures() {
+    let mut e = env("ksi+rsi".parse().unwrap());
+    let mut obs = vec![0.0f32; 45];
+    let mut postures = std::collections::BTreeSet::new();
+    let mut falls = 0;
+    for seed in 0..60 {
+        e.reset(seed, &mut obs);
+        match e.start_posture() {
+            Some(p) => {
+                postures.insert(p.to_string());
+            }
+            None => falls += 1,
+        }
+    }
+    assert!((18..=42).contains(&falls), "{falls} random falls of 60");
+    assert!(postures.len() >= 5, "{postures:?}");
+}
+
+#[test]
 fn rsi_starts_are_random_free_of_self_collision_and_above_ground() {
     let mut e = env(InitMode::Rsi);
     let mut obs = vec![0.0f32; 45];
