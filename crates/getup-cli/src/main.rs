@@ -243,6 +243,7 @@ pub(crate) fn default_train_config(
         seed,
         samples_per_episode: 5000,
         checkpoint_every: 5,
+        validation_falls: 8,
         task: TaskConfig::default(),
         learner: getup_rl::LearnerConfig::default(),
         sac: if fixed_entropy {

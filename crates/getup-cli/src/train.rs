@@ -24,6 +24,12 @@ pub struct TrainConfig {
     pub samples_per_episode: usize,
     /// Save a resumable checkpoint every this many episodes.
     pub checkpoint_every: usize,
+    /// Deterministic rollouts from this many seeded random falls after every episode, to choose
+    /// `best/` by (beyond the paper; 0: by the test rollout alone). One test start picked
+    /// policies that stood from it but less often from random falls: B1's best test rollout
+    /// stood up from 46 of 60 falls, the run's last policy from 53.
+    #[serde(default)]
+    pub validation_falls: usize,
     pub task: TaskConfig,
     pub learner: LearnerConfig,
     pub sac: SacConfig,
@@ -46,6 +52,9 @@ pub struct CurveRow {
     pub train_success: f64,
     pub test_return: f64,
     pub test_success: bool,
+    /// Share of the validation falls that ended standing (empty in curves of older runs).
+    #[serde(default)]
+    pub validation_success: Option<f64>,
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
@@ -57,6 +66,14 @@ pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
 
 fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Result<FallRecovery> {
     FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()).map_err(anyhow::Error::msg)
+}
+
+/// Seeds of the validation falls: their own range, apart from `getup eval`'s starts.
+const VALIDATION_SEED_BASE: u64 = 2_000_000_000;
+
+/// How `best/` ranks policies: validation falls stood up from, then the test return.
+fn score(row: &CurveRow) -> (f64, f64) {
+    (row.validation_success.unwrap_or(0.0), row.test_return)
 }
 
 pub fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
@@ -144,6 +161,13 @@ pub fn train(
         .collect::<Result<Vec<_>>>()?;
     let mut learner = Learner::new(cfg.learner.clone(), cfg.sac.clone(), envs);
     let mut test_env = make_env(&cfg, &robot)?;
+    // Random falls settled as `getup eval` settles them.
+    let mut validation_env = FallRecovery::new(
+        robot.clone(),
+        crate::eval::eval_task(&cfg.task, &InitMode::Rsi),
+        InitMode::Rsi,
+    )
+    .map_err(anyhow::Error::msg)?;
     let test_posture = robot.spec.initial_states.test_posture.clone();
     let header = task_header(&cfg);
 
@@ -185,11 +209,13 @@ pub fn train(
     bar.set_position(rows.len() as u64);
     let start = Instant::now();
     let elapsed = |s: &Instant| wall_offset + s.elapsed().as_secs_f64();
-    // The best test rollout so far, also across a resume: `best/` only ever gets better.
+    // The best score so far, also across a resume: `best/` only ever gets better.
     let mut best = rows
         .iter()
-        .map(|r| r.test_return)
-        .fold(f64::NEG_INFINITY, f64::max);
+        .map(score)
+        .fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |a, b| {
+            if b > a { b } else { a }
+        });
     loop {
         let done = match budget {
             Budget::Episodes(n) => rows.len() >= n,
@@ -208,6 +234,20 @@ pub fn train(
                     .expect("test posture exists")
             },
         );
+        let validation_success = (cfg.validation_falls > 0).then(|| {
+            let stood = (0..cfg.validation_falls as u64)
+                .filter(|k| {
+                    evaluate(
+                        &mut validation_env,
+                        &mut learner.sac,
+                        &learner.normalizer,
+                        |e: &mut FallRecovery, o: &mut [f32]| e.reset(VALIDATION_SEED_BASE + k, o),
+                    )
+                    .1
+                })
+                .count();
+            stood as f64 / cfg.validation_falls as f64
+        });
         let n = stats.episode_returns.len().max(1) as f64;
         let u = stats.last_update.unwrap_or_default();
         let row = CurveRow {
@@ -219,15 +259,20 @@ pub fn train(
             train_success: stats.episode_successes.iter().filter(|s| **s).count() as f64 / n,
             test_return,
             test_success,
+            validation_success,
             alpha: learner.sac.alpha(),
             critic_loss: u.critic_loss,
             entropy: u.entropy,
         };
         bar.set_message(format!(
-            "samples {} test {:.1}{} train {:.1} ({:.0}% ok) alpha {:.3}",
+            "samples {} test {:.1}{}{} train {:.1} ({:.0}% ok) alpha {:.3}",
             row.transitions,
             row.test_return,
             if row.test_success { " STANDS" } else { "" },
+            match row.validation_success {
+                Some(v) => format!(" falls {:.0}%", 100.0 * v),
+                None => String::new(),
+            },
             row.train_return,
             100.0 * row.train_success,
             row.alpha
@@ -239,8 +284,9 @@ pub fn train(
         let meta = learner.policy_meta(header.clone());
         write_atomically(&out.join("policy"), |d| save_policy(d, &learner.sac, &meta))
             .map_err(anyhow::Error::msg)?;
-        if test_return > best {
-            best = test_return;
+        let row_score = score(rows.last().expect("just pushed"));
+        if row_score > best {
+            best = row_score;
             write_atomically(&out.join("best"), |d| save_policy(d, &learner.sac, &meta))
                 .map_err(anyhow::Error::msg)?;
         }

@@ -147,6 +147,18 @@ replay_capacity = 5000
     assert!(err.contains("(spotmicro) at episode 2"), "{err}");
     let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
     assert_eq!(curve.lines().count(), 4, "header + 3 episodes:\n{curve}");
+    // Every episode also records how many seeded random falls the policy stood up from.
+    let column = curve
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "validation_success")
+        .expect("validation_success column");
+    for line in curve.lines().skip(1) {
+        let v: f64 = line.split(',').nth(column).unwrap().parse().unwrap();
+        assert!((0.0..=1.0).contains(&v), "{line}");
+    }
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
 }
