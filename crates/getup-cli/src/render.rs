@@ -33,7 +33,7 @@ pub struct RenderArgs {
     /// Output video: .gif, or .mp4 (needs ffmpeg).
     #[arg(long)]
     pub out: PathBuf,
-    /// Also write this many snapshots side by side into a PNG.
+    /// Also write snapshots side by side into this PNG (how many: --strip-frames).
     #[arg(long)]
     pub strip: Option<PathBuf>,
     #[arg(long, default_value_t = 6)]
