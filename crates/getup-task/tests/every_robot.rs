@@ -69,7 +69,7 @@ fn masses_are_within_10_percent_of_the_reference() {
 }
 
 #[test]
-fn standing_holds_within_3_percent_for_5_s_on_the_feet_alone() {
+fn standing_holds_within_3_percent_for_5_s_on_the_feet_alone_free_of_self_collision() {
     for (name, _) in PAPER_ROBOTS {
         let r = load(name);
         let mut e = env(&r, "standing");
@@ -90,6 +90,11 @@ fn standing_holds_within_3_percent_for_5_s_on_the_feet_alone() {
                 "{name} step {step}: {st:?}"
             );
         }
+        // A limb cutting into the trunk pushes on it in every posture (Jueying Pro's thighs did).
+        assert!(
+            !e.world_mut().self_collides(),
+            "{name}: standing self-collides"
+        );
     }
 }
 
@@ -164,25 +169,6 @@ fn humanoids_have_the_graph_of_issue_4() {
                 .as_ref()
                 .map_or(0.0, |c| c.weight);
         assert!((total - 1.0).abs() < 1e-4, "{name}: weights sum to {total}");
-    }
-}
-
-#[test]
-fn standing_is_free_of_self_collision() {
-    for (name, _) in PAPER_ROBOTS {
-        let r = load(name);
-        let mut e = env(&r, "standing");
-        let mut obs = vec![0.0f32; e.obs_dim()];
-        e.reset(0, &mut obs);
-        let a = e.hold_action();
-        for _ in 0..25 {
-            e.step(&a, &mut obs);
-        }
-        // A limb cutting into the trunk pushes on it in every posture (Jueying Pro's thighs did).
-        assert!(
-            !e.world_mut().self_collides(),
-            "{name}: standing self-collides"
-        );
     }
 }
 
