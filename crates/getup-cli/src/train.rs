@@ -68,7 +68,7 @@ fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Resu
     FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()).map_err(anyhow::Error::msg)
 }
 
-/// Seeds of the validation falls: their own range, apart from `getup eval`'s starts.
+/// Seeds of the validation falls: their own range, above `eval::EVAL_SEED_BASE`'s starts.
 const VALIDATION_SEED_BASE: u64 = 2_000_000_000;
 
 /// How `best/` ranks policies: validation falls stood up from, then the test return.

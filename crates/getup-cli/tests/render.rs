@@ -15,33 +15,46 @@ fn gif_frames(path: &std::path::Path) -> Vec<Vec<u8>> {
     frames
 }
 
-#[test]
-fn video_has_expected_frames_and_shows_the_robot() {
-    let dir = std::env::temp_dir().join(format!("getup-render-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let gif = dir.join("stand.gif");
-    let strip = dir.join("strip.png");
-    let out = getup(&[
+/// A small render of A1 holding its standing posture, `seconds` long at `fps`, into `out`.
+fn render_standing_a1(
+    seconds: &str,
+    fps: &str,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
         "render",
         "--robot",
         "a1",
         "--init",
         "posture:standing",
         "--seconds",
-        "2",
+        seconds,
         "--fps",
-        "12.5",
+        fps,
         "--width",
         "160",
         "--height",
         "120",
         "--out",
-        gif.to_str().unwrap(),
-        "--strip",
-        strip.to_str().unwrap(),
-        "--strip-frames",
-        "4",
-    ]);
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    getup(&args)
+}
+
+#[test]
+fn video_has_expected_frames_and_shows_the_robot() {
+    let dir = std::env::temp_dir().join(format!("getup-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gif = dir.join("stand.gif");
+    let strip = dir.join("strip.png");
+    let out = render_standing_a1(
+        "2",
+        "12.5",
+        &gif,
+        &["--strip", strip.to_str().unwrap(), "--strip-frames", "4"],
+    );
     assert!(
         out.status.success(),
         "{}",
@@ -131,23 +144,7 @@ fn mp4_has_expected_frames_or_names_ffmpeg() {
     let dir = std::env::temp_dir().join(format!("getup-render-mp4-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mp4 = dir.join("stand.mp4");
-    let out = getup(&[
-        "render",
-        "--robot",
-        "a1",
-        "--init",
-        "posture:standing",
-        "--seconds",
-        "1",
-        "--fps",
-        "5",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--out",
-        mp4.to_str().unwrap(),
-    ]);
+    let out = render_standing_a1("1", "5", &mp4, &[]);
     let has_ffmpeg = std::process::Command::new("ffmpeg")
         .arg("-version")
         .output()

@@ -500,25 +500,25 @@ impl Env for FallRecovery {
                 InitMode::KsiRsi => rng.random_bool(0.5),
                 _ => false,
             };
-            let ok = match &self.init {
-                _ if random_fall => self.place_random(&mut rng),
-                mode => {
-                    let candidates: Vec<usize> = mode
-                        .postures(&self.world.robot.spec)
-                        .iter()
-                        .map(|p| {
-                            self.world
-                                .robot
-                                .spec
-                                .postures
-                                .iter()
-                                .position(|q| q.name == p.name)
-                                .unwrap()
-                        })
-                        .collect();
-                    let i = candidates[rng.random_range(0..candidates.len())];
-                    self.place_posture(i)
-                }
+            let ok = if random_fall {
+                self.place_random(&mut rng)
+            } else {
+                let candidates: Vec<usize> = self
+                    .init
+                    .postures(&self.world.robot.spec)
+                    .iter()
+                    .map(|p| {
+                        self.world
+                            .robot
+                            .spec
+                            .postures
+                            .iter()
+                            .position(|q| q.name == p.name)
+                            .unwrap()
+                    })
+                    .collect();
+                let i = candidates[rng.random_range(0..candidates.len())];
+                self.place_posture(i)
             };
             if ok {
                 break;
