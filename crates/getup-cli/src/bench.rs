@@ -71,7 +71,8 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
     (steps as f64 / wall, 1.0 - physics / (wall * threads as f64))
 }
 
-fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64) -> f64 {
+/// Updates per second; `autodiff`: through burn's autodiff instead of the hand-written update.
+fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64, autodiff: bool) -> f64 {
     let mut sac = Sac::new(
         SacConfig {
             batch_size: batch,
@@ -97,7 +98,11 @@ fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64) -> f64 {
         reference: rand_vec(batch * act),
     };
     1.0 / floor::median_seconds(seconds, || {
-        sac.update(&b);
+        if autodiff {
+            sac.update_autodiff(&b);
+        } else {
+            sac.update(&b);
+        }
     })
 }
 
@@ -151,7 +156,8 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     let (d, a) = (getup_task::observation_size(&robot), robot.dof());
     let hidden = SacConfig::default().hidden;
     for batch in [128, 256] {
-        let rate = update_rate(d, a, batch, seconds);
+        let rate = update_rate(d, a, batch, seconds, false);
+        let autodiff = update_rate(d, a, batch, seconds, true);
         let gemms = floor::sac_update_gemms(d, a, &hidden, batch);
         let floor_of = |k| floor::time_gemms(k, &gemms, seconds / 2.0);
         let (mm, gm) = (
@@ -162,13 +168,15 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
         println!(
             "SAC update ({d} obs, {a} act, {hidden:?}), batch {batch}: {rate:.1} updates/s ({:.2} ms each, median); \
              its {} products ({:.0} M multiply-adds) on one thread take {:.2} ms with matrixmultiply, \
-             {:.2} ms with gemm: the update is {:.2}x that floor",
+             {:.2} ms with gemm: the update is {:.2}x that floor (through burn's autodiff: {:.2} ms, {:.2}x)",
             1000.0 / rate,
             gemms.len(),
             floor::total_macs(&gemms) as f64 / 1e6,
             1000.0 * mm,
             1000.0 * gm,
             1.0 / (rate * best),
+            1000.0 / autodiff,
+            1.0 / (autodiff * best),
         );
     }
     println!(

@@ -100,8 +100,9 @@ fn load_module<M: Module>(mut m: M, path: &Path) -> Result<M, CheckpointError> {
 }
 
 /// Writes the actor and its header into `dir` (not atomic by itself; see `write_atomically`).
+/// The actor saved is the deployed one ([`Sac::deployed_actor`]).
 pub fn save_policy(dir: &Path, sac: &Sac, meta: &PolicyMeta) -> Result<(), CheckpointError> {
-    save_module(&sac.actor, &dir.join(ACTOR_FILE))?;
+    save_module(&sac.deployed_actor(), &dir.join(ACTOR_FILE))?;
     let json = serde_json::to_string_pretty(meta).expect("serialisable");
     std::fs::write(dir.join(META_FILE), json).map_err(|e| io(&dir.join(META_FILE), e))
 }
@@ -176,9 +177,9 @@ pub fn save_checkpoint(
         save_policy(tmp, sac, meta)?;
         // Burnpack records keep parameter ids, which the optimiser states are keyed by.
         for (name, record) in [
-            ("actor.bpk", sac.actor.clone().into_record()),
-            ("critic.bpk", sac.critic.clone().into_record()),
-            ("target.bpk", sac.target.clone().into_record()),
+            ("actor.bpk", sac.actor().into_record()),
+            ("critic.bpk", sac.critic().into_record()),
+            ("target.bpk", sac.target().into_record()),
         ] {
             record
                 .save(tmp.join(name))
@@ -230,6 +231,12 @@ pub fn load_checkpoint(
         .try_load_record(record("target.bpk")?)
         .map_err(|e| fit(e, "target.bpk"))?;
     sac.load_optimizers(dir).map_err(|e| corrupt(dir, e))?;
+    if sac.cfg.policy_average > 0.0 {
+        // The policy beside the records is the average (or, from a run without averaging,
+        // the online actor: a fine start for one).
+        let deployed = load_module(sac.actor.valid(), &dir.join(ACTOR_FILE))?;
+        sac.set_averaged(crate::fused::flatten(&deployed));
+    }
     let path = dir.join("trainer.json");
     let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
     let state: TrainerState = serde_json::from_str(&text).map_err(|e| corrupt(&path, e))?;

@@ -158,6 +158,21 @@ impl AdamW {
         &self.params
     }
 
+    /// Sets the flat parameters when none are held yet (before a first [`AdamW::step_flat`]).
+    pub fn hold_params(&mut self, params: impl FnOnce() -> Vec<f32>) {
+        if self.params.is_empty() {
+            self.params = params();
+        }
+    }
+
+    /// One step on the held parameters from their flat gradient.
+    pub fn step_flat(&mut self, lr: f64, grads: &[f32]) {
+        let mut params = std::mem::take(&mut self.params);
+        assert!(!params.is_empty(), "hold_params before step_flat");
+        self.apply(lr, &mut params, grads);
+        self.params = params;
+    }
+
     /// Drops the flat copy of the parameters: the next step reads them from the module.
     pub fn forget_params(&mut self) {
         self.params.clear();

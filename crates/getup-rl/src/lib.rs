@@ -5,6 +5,7 @@ pub mod checkpoint;
 pub mod env;
 pub mod floor;
 pub mod fused;
+pub mod kernel;
 pub mod learner;
 pub mod nets;
 pub mod normalizer;

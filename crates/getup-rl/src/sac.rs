@@ -1,6 +1,7 @@
 //! Soft Actor-Critic (III.D, Table II) with the smoothing loss of III.E, eq. (2)-(3).
 
 use crate::fused::{AdamW, flatten, polyak, unflatten};
+use crate::kernel::{self, MlpLayout, Tape};
 use crate::nets::{Actor, Critic};
 use crate::replay::Batch;
 use burn::module::{Module, ModuleMapper, Param};
@@ -47,6 +48,10 @@ pub struct SacConfig {
     /// unscaled. 0.1 as in the paper authors' runs: with it (and warm-up from the actor) A1
     /// learned to right itself in 15 min where 1.0 stayed lying (README, "What made A1 stand").
     pub reward_scale: f64,
+    /// Beyond the paper: weight of the newest actor in an exponential moving average of the
+    /// actor's parameters, taken after every update; test rollouts and saved policies use the
+    /// average, exploration the online actor (so learning itself is unchanged). 0: off.
+    pub policy_average: f64,
 }
 
 impl Default for SacConfig {
@@ -67,6 +72,7 @@ impl Default for SacConfig {
             log_std_min: -5.0,
             log_std_max: 2.0,
             reward_scale: 0.1,
+            policy_average: 0.0,
         }
     }
 }
@@ -233,13 +239,23 @@ pub struct Sac {
     pub act_dim: usize,
     device: Device,
     inner: Device,
-    pub actor: Actor,
-    pub critic: Critic,
-    pub target: Critic,
+    // The modules; after a hand-written update (`stale`) the flat vectors below are newer and
+    // the accessors `actor()`, `critic()`, `target()` read those.
+    pub(crate) actor: Actor,
+    pub(crate) critic: Critic,
+    pub(crate) target: Critic,
+    stale: bool,
+    actor_layout: MlpLayout,
+    critic_layout: MlpLayout,
+    work: Workspace,
     actor_opt: AdamW,
     critic_opt: AdamW,
     /// The target critic's parameters as one vector (empty: read them from `target`).
     target_params: Vec<f32>,
+    /// The averaged actor's parameters (empty: none yet, the online actor stands in).
+    averaged: Vec<f32>,
+    /// The deployed actor, built once per update from `averaged` (None: build it).
+    deployed: Option<Actor>,
     log_alpha: f64,
     alpha_opt: ScalarAdam,
     rng: ChaCha8Rng,
@@ -272,6 +288,12 @@ impl Sac {
             actor_opt: opt(),
             critic_opt: opt(),
             target_params: Vec::new(),
+            stale: false,
+            actor_layout: MlpLayout::new(obs_dim, &cfg.hidden, 2 * act_dim),
+            critic_layout: MlpLayout::new(obs_dim + act_dim, &cfg.hidden, 1),
+            work: Workspace::default(),
+            averaged: Vec::new(),
+            deployed: None,
             actor,
             critic,
             target,
@@ -287,6 +309,41 @@ impl Sac {
 
     pub fn alpha(&self) -> f64 {
         self.log_alpha.exp()
+    }
+
+    /// The actor as it is now (with autodiff; `.valid()` for inference).
+    pub fn actor(&self) -> Actor {
+        if self.stale {
+            unflatten(self.actor.clone(), self.actor_opt.params())
+        } else {
+            self.actor.clone()
+        }
+    }
+
+    /// The twin critics as they are now.
+    pub fn critic(&self) -> Critic {
+        if self.stale {
+            unflatten(self.critic.clone(), self.critic_opt.params())
+        } else {
+            self.critic.clone()
+        }
+    }
+
+    /// The target critics as they are now.
+    pub fn target(&self) -> Critic {
+        if self.stale {
+            unflatten(self.target.clone(), &self.target_params)
+        } else {
+            self.target.clone()
+        }
+    }
+
+    /// Writes the flat parameters back into the modules (before an autodiff update).
+    fn sync_modules(&mut self) {
+        if self.stale {
+            (self.actor, self.critic, self.target) = (self.actor(), self.critic(), self.target());
+            self.stale = false;
+        }
     }
 
     pub fn state(&self) -> SacState {
@@ -328,6 +385,8 @@ impl Sac {
             ));
         }
         self.target_params.clear();
+        self.stale = false;
+        self.deployed = None;
         self.actor_opt.forget_params();
         self.critic_opt.forget_params();
         let sizes = [flatten(&self.actor).len(), flatten(&self.critic).len()];
@@ -357,16 +416,48 @@ impl Sac {
 
     /// Actions for `rows` (already normalised) observations: the mean action tanh(mu) when
     /// `deterministic`, else a sample. Uses a copy of the actor without autodiff.
+    /// The actor is the deployed one (the average, when on).
     pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
         let seed = rand::Rng::random(&mut self.rng);
-        self.sampler(seed).act(obs, rows, deterministic)
+        let actor = match &self.deployed {
+            Some(a) => a.clone(),
+            None => {
+                let a = self.deployed_actor();
+                self.deployed = Some(a.clone());
+                a
+            }
+        };
+        self.sampler_of(actor, seed).act(obs, rows, deterministic)
+    }
+
+    /// The actor that test rollouts use and policies save: the parameter average when
+    /// `policy_average` is on and an update has been made, else the online actor.
+    pub fn deployed_actor(&self) -> Actor {
+        if self.averaged.is_empty() {
+            self.actor().valid()
+        } else {
+            unflatten(self.actor.valid(), &self.averaged)
+        }
+    }
+
+    /// Sets the averaged actor's parameters (resuming a run); ignored with averaging off.
+    pub fn set_averaged(&mut self, params: Vec<f32>) {
+        if self.cfg.policy_average > 0.0 {
+            assert_eq!(params.len(), self.actor_layout.len(), "actor-shaped");
+            self.averaged = params;
+            self.deployed = None;
+        }
     }
 
     /// A copy of the current actor (without autodiff) that acts on its own, e.g. on another
     /// thread while this agent keeps learning; `seed` drives its exploration noise.
     pub fn sampler(&self, seed: u64) -> ActorSampler {
+        self.sampler_of(self.actor().valid(), seed)
+    }
+
+    fn sampler_of(&self, actor: Actor, seed: u64) -> ActorSampler {
         ActorSampler {
-            actor: self.actor.valid(),
+            actor,
             device: self.inner.clone(),
             log_std: (self.cfg.log_std_min, self.cfg.log_std_max),
             obs_dim: self.obs_dim,
@@ -376,8 +467,18 @@ impl Sac {
     }
 
     /// One gradient step of critics, actor and temperature on a batch whose observations are
-    /// already normalised, then the target update.
+    /// already normalised, then the target update: [`Sac::update_autodiff`]'s arithmetic by
+    /// hand ([`crate::kernel`]), about half its time on a CPU.
     pub fn update(&mut self, b: &Batch) -> UpdateStats {
+        let _flush = kernel::FlushDenormals::new();
+        self.hand_written_update(b)
+    }
+
+    /// The update through burn's autodiff: the reference the hand-written one is checked
+    /// against (and the way to other backends).
+    pub fn update_autodiff(&mut self, b: &Batch) -> UpdateStats {
+        let _flush = kernel::FlushDenormals::new();
+        self.sync_modules();
         let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
         let (dev, inner) = (self.device.clone(), self.inner.clone());
         let alpha = self.alpha();
@@ -431,15 +532,74 @@ impl Sac {
         self.actor = self
             .actor_opt
             .step(self.cfg.learning_rate, self.actor.clone(), &mut grads);
-
-        // Temperature: minimise -log_alpha (log pi + target entropy); gradient is -(mean log pi + H).
         let mean_logp = logp.mean().into_scalar::<f32>() as f64;
+        self.finish_update(mean_logp);
+        self.target = unflatten(self.target.clone(), &self.target_params);
+        UpdateStats {
+            critic_loss: critic_loss_value,
+            actor_loss: actor_loss_value,
+            smoothing_loss: smoothing.into_scalar::<f32>() as f64,
+            alpha,
+            entropy: -mean_logp,
+            q_mean,
+        }
+    }
+}
+
+/// Buffers of the hand-written update, kept between updates so that none allocates.
+#[derive(Debug, Default, Clone)]
+struct Workspace {
+    actor: Tape,
+    q1: Tape,
+    q2: Tape,
+    eps: Vec<f32>,
+    logp: Vec<f32>,
+    y: Vec<f32>,
+    q_min: Vec<f32>,
+    pi_a: Vec<f32>,
+    u: Vec<f32>,
+    log_std: Vec<f32>,
+    tanh_raw: Vec<f32>,
+    grad_q1: Vec<f32>,
+    grad_q2: Vec<f32>,
+    grad_in1: Vec<f32>,
+    grad_in2: Vec<f32>,
+    grad_out: Vec<f32>,
+    scratch: Vec<f32>,
+    actor_grads: Vec<f32>,
+    critic_grads: Vec<f32>,
+}
+
+/// Critic inputs: each row the observation, then the action.
+fn fill_critic_input(x: &mut [f32], obs: &[f32], act: &[f32], d: usize, a: usize) {
+    for ((row, o), ac) in x
+        .chunks_exact_mut(d + a)
+        .zip(obs.chunks_exact(d))
+        .zip(act.chunks_exact(a))
+    {
+        row[..d].copy_from_slice(o);
+        row[d..].copy_from_slice(ac);
+    }
+}
+
+impl Sac {
+    /// Temperature, target critics, the averaged actor and the counter: the end of an update.
+    fn finish_update(&mut self, mean_logp: f64) {
+        self.deployed = None;
+        if self.cfg.policy_average > 0.0 {
+            let online = self.actor_opt.params();
+            if self.averaged.is_empty() {
+                self.averaged = online.to_vec();
+            } else {
+                polyak(&mut self.averaged, online, self.cfg.policy_average);
+            }
+        }
+        // Temperature: minimise -log_alpha (log pi + target entropy); gradient is -(mean log pi + H).
         if let Entropy::Auto { target_per_dim, .. } = self.cfg.entropy {
-            let target_entropy = target_per_dim * a as f64;
+            let target_entropy = target_per_dim * self.act_dim as f64;
             let grad = -(mean_logp + target_entropy);
             self.log_alpha -= self.alpha_opt.step(self.cfg.learning_rate, grad);
         }
-
         if self.target_params.is_empty() {
             self.target_params = flatten(&self.target);
         }
@@ -448,13 +608,205 @@ impl Sac {
             self.critic_opt.params(),
             self.cfg.tau,
         );
-        self.target = unflatten(self.target.clone(), &self.target_params);
         self.updates += 1;
+    }
+
+    /// Standard normal draws in the order [`Sac::noise`] makes them.
+    fn noise_into(rng: &mut ChaCha8Rng, out: &mut Vec<f32>, len: usize) {
+        out.clear();
+        out.extend((0..len).map(|_| -> f32 { StandardNormal.sample(rng) }));
+    }
+
+    fn hand_written_update(&mut self, b: &Batch) -> UpdateStats {
+        let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
+        let (actor, critic) = (&self.actor, &self.critic);
+        self.actor_opt.hold_params(|| flatten(actor));
+        self.critic_opt.hold_params(|| flatten(critic));
+        if self.target_params.is_empty() {
+            self.target_params = flatten(&self.target);
+        }
+        self.stale = true;
+        let alpha = self.alpha() as f32;
+        let bounds = (self.cfg.log_std_min as f32, self.cfg.log_std_max as f32);
+        let (al, cl) = (&self.actor_layout, &self.critic_layout);
+        let half = cl.len();
+        let w = &mut self.work;
+        let nf = n as f32;
+
+        // Critic target: y = r + gamma (1 - terminal) (min Q'(s', a') - alpha log pi(a'|s')).
+        Self::noise_into(&mut self.rng, &mut w.eps, n * a);
+        kernel::forward(al, self.actor_opt.params(), n, &mut w.actor, |x| {
+            x.copy_from_slice(&b.next_obs)
+        });
+        w.pi_a.resize(n * a, 0.0);
+        w.logp.resize(n, 0.0);
+        for r in 0..n {
+            w.logp[r] = kernel::squash_sample(
+                &w.actor.output[r * 2 * a..(r + 1) * 2 * a],
+                &w.eps[r * a..(r + 1) * a],
+                bounds,
+                &mut w.pi_a[r * a..(r + 1) * a],
+                None,
+            );
+        }
+        let target = &self.target_params;
+        for (tape, params) in [(&mut w.q1, &target[..half]), (&mut w.q2, &target[half..])] {
+            kernel::forward(cl, params, n, tape, |x| {
+                fill_critic_input(x, &b.next_obs, &w.pi_a, d, a)
+            });
+        }
+        let (scale, discount) = (self.cfg.reward_scale as f32, self.cfg.discount as f32);
+        w.y.clear();
+        w.y.extend((0..n).map(|r| {
+            let next_q = w.q1.output[r].min(w.q2.output[r]) - w.logp[r] * alpha;
+            b.reward[r] * scale + (1.0 - b.terminal[r]) * (next_q * discount)
+        }));
+
+        // Critics: mean (Q1 - y)^2 + mean (Q2 - y)^2.
+        let params = self.critic_opt.params();
+        for (tape, p) in [(&mut w.q1, &params[..half]), (&mut w.q2, &params[half..])] {
+            kernel::forward(cl, p, n, tape, |x| {
+                fill_critic_input(x, &b.obs, &b.act, d, a)
+            });
+        }
+        let q_mean = w.q1.output.iter().map(|&q| q as f64).sum::<f64>() / n as f64;
+        let mut critic_loss = 0.0f64;
+        for (tape, grad) in [(&w.q1, &mut w.grad_q1), (&w.q2, &mut w.grad_q2)] {
+            grad.clear();
+            grad.extend(
+                tape.output
+                    .iter()
+                    .zip(&w.y)
+                    .map(|(q, y)| 2.0 * (q - y) / nf),
+            );
+            critic_loss += tape
+                .output
+                .iter()
+                .zip(&w.y)
+                .map(|(q, y)| ((q - y) as f64).powi(2))
+                .sum::<f64>()
+                / n as f64;
+        }
+        w.critic_grads.resize(2 * half, 0.0);
+        let (g1, g2) = w.critic_grads.split_at_mut(half);
+        kernel::backward(
+            cl,
+            &params[..half],
+            &w.q1,
+            &mut w.grad_q1,
+            Some(g1),
+            None,
+            &mut w.scratch,
+        );
+        kernel::backward(
+            cl,
+            &params[half..],
+            &w.q2,
+            &mut w.grad_q2,
+            Some(g2),
+            None,
+            &mut w.scratch,
+        );
+        self.critic_opt
+            .step_flat(self.cfg.learning_rate, &w.critic_grads);
+
+        // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
+        Self::noise_into(&mut self.rng, &mut w.eps, n * a);
+        kernel::forward(al, self.actor_opt.params(), n, &mut w.actor, |x| {
+            x.copy_from_slice(&b.obs)
+        });
+        for v in [&mut w.u, &mut w.log_std, &mut w.tanh_raw] {
+            v.resize(n * a, 0.0);
+        }
+        for r in 0..n {
+            let span = r * a..(r + 1) * a;
+            w.logp[r] = kernel::squash_sample(
+                &w.actor.output[r * 2 * a..(r + 1) * 2 * a],
+                &w.eps[span.clone()],
+                bounds,
+                &mut w.pi_a[span.clone()],
+                Some((
+                    &mut w.u[span.clone()],
+                    &mut w.log_std[span.clone()],
+                    &mut w.tanh_raw[span],
+                )),
+            );
+        }
+        let params = self.critic_opt.params();
+        for (tape, p) in [(&mut w.q1, &params[..half]), (&mut w.q2, &params[half..])] {
+            kernel::forward(cl, p, n, tape, |x| {
+                fill_critic_input(x, &b.obs, &w.pi_a, d, a)
+            });
+        }
+        // d(-mean min Q)/dQ: -1/n into the smaller twin of each row.
+        w.q_min.clear();
+        w.grad_q1.clear();
+        w.grad_q2.clear();
+        for (&q1, &q2) in w.q1.output.iter().zip(&w.q2.output) {
+            let first = q1 <= q2;
+            w.q_min.push(if first { q1 } else { q2 });
+            w.grad_q1.push(if first { -1.0 / nf } else { 0.0 });
+            w.grad_q2.push(if first { 0.0 } else { -1.0 / nf });
+        }
+        kernel::backward(
+            cl,
+            &params[..half],
+            &w.q1,
+            &mut w.grad_q1,
+            None,
+            Some(&mut w.grad_in1),
+            &mut w.scratch,
+        );
+        kernel::backward(
+            cl,
+            &params[half..],
+            &w.q2,
+            &mut w.grad_q2,
+            None,
+            Some(&mut w.grad_in2),
+            &mut w.scratch,
+        );
+        let lambda = self.cfg.smoothing as f32;
+        let (lo, hi) = bounds;
+        w.grad_out.resize(n * 2 * a, 0.0);
+        let (mut policy_term, mut smoothing) = (0.0f64, 0.0f64);
+        for r in 0..n {
+            policy_term += (alpha * w.logp[r] - w.q_min[r]) as f64;
+            for j in 0..a {
+                let k = r * a + j;
+                let mean = w.actor.output[r * 2 * a + j];
+                let diff = mean - b.reference[k].clamp(-0.995, 0.995).atanh();
+                smoothing += (diff * diff) as f64;
+                let action = w.pi_a[k];
+                let grad_action = w.grad_in1[r * (d + a) + d + j] + w.grad_in2[r * (d + a) + d + j];
+                // d log pi / du = 2 tanh(u); d tanh(u) / du = 1 - tanh(u)^2.
+                let grad_u = alpha / nf * 2.0 * action + grad_action * (1.0 - action * action);
+                let grad_log_std = grad_u * w.log_std[k].exp() * w.eps[k] - alpha / nf;
+                let t = w.tanh_raw[k];
+                w.grad_out[r * 2 * a + j] = grad_u + lambda * 2.0 * diff / nf;
+                w.grad_out[r * 2 * a + a + j] = grad_log_std * 0.5 * (hi - lo) * (1.0 - t * t);
+            }
+        }
+        let (policy_term, smoothing) = (policy_term / n as f64, smoothing / n as f64);
+        w.actor_grads.resize(al.len(), 0.0);
+        kernel::backward(
+            al,
+            self.actor_opt.params(),
+            &w.actor,
+            &mut w.grad_out,
+            Some(&mut w.actor_grads),
+            None,
+            &mut w.scratch,
+        );
+        self.actor_opt
+            .step_flat(self.cfg.learning_rate, &w.actor_grads);
+        let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
+        self.finish_update(mean_logp);
         UpdateStats {
-            critic_loss: critic_loss_value,
-            actor_loss: actor_loss_value,
-            smoothing_loss: smoothing.into_scalar::<f32>() as f64,
-            alpha,
+            critic_loss,
+            actor_loss: policy_term + self.cfg.smoothing * smoothing,
+            smoothing_loss: smoothing,
+            alpha: alpha as f64,
             entropy: -mean_logp,
             q_mean,
         }

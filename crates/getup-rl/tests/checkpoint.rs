@@ -4,6 +4,10 @@ use getup_rl::toy::PointMass;
 use getup_rl::{CheckpointError, Learner, LearnerConfig, Policy, SacConfig};
 
 fn learner(seed: u64) -> Learner<PointMass> {
+    learner_with(seed, 0.0)
+}
+
+fn learner_with(seed: u64, policy_average: f64) -> Learner<PointMass> {
     let cfg = LearnerConfig {
         num_envs: 2,
         warmup_steps: 100,
@@ -15,6 +19,7 @@ fn learner(seed: u64) -> Learner<PointMass> {
         hidden: vec![16, 16],
         batch_size: 32,
         replay_capacity: 10_000,
+        policy_average,
         ..Default::default()
     };
     Learner::new(cfg, sac, vec![PointMass::new(), PointMass::new()])
@@ -60,6 +65,34 @@ fn resume_restores_networks_buffer_and_counters() {
     // The policy alone loads for inference.
     let mut p = Policy::load(&dir, Some((4, 2))).unwrap();
     assert_eq!(p.act(&obs).len(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_averaged_policy_is_saved_and_survives_a_resume() {
+    let mut a = learner_with(1, 0.05);
+    a.run(400);
+    let dir = tmp("average");
+    a.save(&dir, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    let raw = [0.3f32, -0.2, 0.1, 0.0];
+    let mut obs = raw.to_vec();
+    a.normalizer.apply(&mut obs);
+    let deployed = a.sac.act(&obs, 1, true);
+    // The policy file holds the average (Policy::act normalises itself), not the online actor.
+    let mut p = Policy::load(&dir, Some((4, 2))).unwrap();
+    assert_eq!(p.act(&raw), deployed);
+    assert_ne!(a.sac.sampler(0).act(&obs, 1, true), deployed);
+    let mut b = learner_with(2, 0.05);
+    b.resume(&dir).unwrap();
+    assert_eq!(b.sac.act(&obs, 1, true), deployed);
+    // Averaging goes on from the restored average.
+    let mut batch = getup_rl::Batch::default();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    a.replay.sample(32, &mut rng, &mut batch);
+    a.sac.update(&batch);
+    b.sac.update(&batch);
+    assert_eq!(a.sac.act(&obs, 1, true), b.sac.act(&obs, 1, true));
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -223,3 +223,110 @@ fn same_seed_same_updates() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn policy_average_is_an_ema_of_the_actor_and_leaves_learning_unchanged() {
+    use getup_rl::fused::flatten;
+    let cfg = |policy_average| SacConfig {
+        hidden: vec![16],
+        learning_rate: 1e-2,
+        policy_average,
+        ..Default::default()
+    };
+    let (mut plain, mut averaged) = (Sac::new(cfg(0.0), 3, 2, 4), Sac::new(cfg(0.3), 3, 2, 4));
+    let b = batch(16, 3, 2);
+    let mut expected: Vec<f32> = Vec::new();
+    for _ in 0..4 {
+        let (up, ua) = (plain.update(&b), averaged.update(&b));
+        assert_eq!(up.actor_loss, ua.actor_loss, "averaging changed learning");
+        let online = flatten(&averaged.actor());
+        if expected.is_empty() {
+            expected = online;
+        } else {
+            for (e, o) in expected.iter_mut().zip(online) {
+                *e = 0.7 * *e + 0.3 * o;
+            }
+        }
+    }
+    let deployed = flatten(&averaged.deployed_actor());
+    for (d, e) in deployed.iter().zip(&expected) {
+        assert!((d - e).abs() < 1e-6, "{d} vs {e}");
+    }
+    // Off, the deployed actor is the online one; on, they differ after several steps.
+    assert_eq!(flatten(&plain.deployed_actor()), flatten(&plain.actor()));
+    assert_ne!(deployed, flatten(&averaged.actor()));
+    // Deterministic actions come from the deployed actor.
+    let obs = [0.1f32, -0.3, 0.2];
+    assert_ne!(plain.act(&obs, 1, true), averaged.act(&obs, 1, true));
+}
+
+#[test]
+fn hand_written_update_matches_autodiff() {
+    use getup_rl::fused::flatten;
+    // Non-zero references and terminals, a smoothing weight large enough to matter, and a
+    // learning rate that moves the networks visibly, so every gradient term shows.
+    let cfg = SacConfig {
+        hidden: vec![32, 24],
+        learning_rate: 3e-3,
+        smoothing: 0.1,
+        policy_average: 0.2,
+        ..Default::default()
+    };
+    let (d, a, n) = (5, 3, 48);
+    let mut b = batch(n, d, a);
+    b.terminal = (0..n).map(|i| (i % 5 == 0) as u8 as f32).collect();
+    b.reference = (0..n * a)
+        .map(|i| ((i * 11 % 19) as f32 / 10.0) - 0.9)
+        .collect();
+    let (mut fast, mut reference) = (Sac::new(cfg.clone(), d, a, 3), Sac::new(cfg, d, a, 3));
+    let close = |x: &[f32], y: &[f32], what: &str| {
+        let scale = y.iter().map(|v| v.abs()).fold(0.0f32, f32::max);
+        for (i, (p, q)) in x.iter().zip(y).enumerate() {
+            assert!(
+                (p - q).abs() <= 1e-4 * scale.max(1.0),
+                "{what}[{i}]: {p} vs {q}"
+            );
+        }
+    };
+    let before = flatten(&reference.actor());
+    for step in 0..6 {
+        let (f, r) = (fast.update(&b), reference.update_autodiff(&b));
+        for (x, y, what) in [
+            (f.critic_loss, r.critic_loss, "critic loss"),
+            (f.actor_loss, r.actor_loss, "actor loss"),
+            (f.smoothing_loss, r.smoothing_loss, "smoothing loss"),
+            (f.entropy, r.entropy, "entropy"),
+            (f.q_mean, r.q_mean, "mean Q"),
+            (f.alpha, r.alpha, "alpha"),
+        ] {
+            assert!(
+                (x - y).abs() <= 1e-4 * y.abs().max(1.0),
+                "step {step} {what}: {x} vs {y}"
+            );
+        }
+        close(
+            &flatten(&fast.actor()),
+            &flatten(&reference.actor()),
+            "actor",
+        );
+        close(
+            &flatten(&fast.critic()),
+            &flatten(&reference.critic()),
+            "critic",
+        );
+        close(
+            &flatten(&fast.target()),
+            &flatten(&reference.target()),
+            "target",
+        );
+    }
+    close(
+        &flatten(&fast.deployed_actor()),
+        &flatten(&reference.deployed_actor()),
+        "average",
+    );
+    assert_ne!(before, flatten(&fast.actor()), "the actor moved");
+    // The two can be mixed: an autodiff update after hand-written ones starts from their state.
+    let (f, r) = (fast.update_autodiff(&b), reference.update(&b));
+    assert!((f.actor_loss - r.actor_loss).abs() <= 1e-4 * r.actor_loss.abs().max(1.0));
+}
