@@ -78,7 +78,7 @@ enum Command {
         /// x axis: minutes, episodes or samples.
         #[arg(long, default_value = "minutes")]
         x: String,
-        /// y column: test_return or train_return.
+        /// y column: test_return, train_return, train_success or validation_success.
         #[arg(long, default_value = "test_return")]
         y: String,
         #[arg(long)]

@@ -367,15 +367,27 @@ pub fn plot_runs(
             other => bail!("--x {other}: use minutes, episodes or samples"),
         };
         let py = |r: &CurveRow| match y {
-            "test_return" => Ok(r.test_return),
-            "train_return" => Ok(r.train_return),
-            other => bail!("--y {other}: use test_return or train_return"),
+            "test_return" => Ok(Some(r.test_return)),
+            "train_return" => Ok(Some(r.train_return)),
+            "train_success" => Ok(Some(r.train_success)),
+            "validation_success" => Ok(r.validation_success),
+            other => bail!(
+                "--y {other}: use test_return, train_return, train_success or validation_success"
+            ),
         };
-        points.push(
-            rows.iter()
-                .map(|r| Ok((px(r)?, py(r)?)))
-                .collect::<Result<Vec<_>>>()?,
-        );
+        let mut curve = Vec::new();
+        for r in &rows {
+            if let Some(v) = py(r)? {
+                curve.push((px(r)?, v));
+            }
+        }
+        if curve.is_empty() && !rows.is_empty() {
+            bail!(
+                "{}: no {y} column (a run from before validation falls)",
+                file.display()
+            );
+        }
+        points.push(curve);
         names.push(labels.get(i).cloned().unwrap_or_else(|| {
             let stem = if c.is_dir() {
                 c.file_name()

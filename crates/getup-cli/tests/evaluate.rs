@@ -125,3 +125,37 @@ fn analyze_writes_contacts_phases_and_feasibility() {
         "{md}"
     );
 }
+
+#[test]
+fn plot_draws_validation_success_and_names_curves_without_it() {
+    let dir = temp("plot");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("v.png");
+    // A committed curve with validation falls, and one from before them.
+    let with = "results/a1-e2e/curve-validation-25min.csv";
+    let without = "results/a1-e2e/curve-fused-30min.csv";
+    let args = |curve: &str| {
+        vec![
+            "plot".to_string(),
+            "--curves".into(),
+            curve.into(),
+            "--y".into(),
+            "validation_success".into(),
+            "--x".into(),
+            "episodes".into(),
+            "--out".into(),
+            png.to_str().unwrap().into(),
+        ]
+    };
+    let run = |a: Vec<String>| getup(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    ok(&run(args(with)));
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    let out = run(args(without));
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("curve-fused-30min.csv") && err.contains("validation_success"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -51,6 +51,9 @@ pub struct SacConfig {
     /// Beyond the paper: weight of the newest actor in an exponential moving average of the
     /// actor's parameters, taken after every update; test rollouts and saved policies use the
     /// average, exploration the online actor (so learning itself is unchanged). 0: off.
+    /// 0.0005 (about 1.6 episodes of updates): on A1, one training run seen both ways, the
+    /// online actor stood up from 15/60 random falls at the end, the average from 58/60
+    /// (README, "Averaged policy").
     pub policy_average: f64,
 }
 
@@ -72,7 +75,7 @@ impl Default for SacConfig {
             log_std_min: -5.0,
             log_std_max: 2.0,
             reward_scale: 0.1,
-            policy_average: 0.0,
+            policy_average: 0.0005,
         }
     }
 }
