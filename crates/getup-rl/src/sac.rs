@@ -692,24 +692,13 @@ impl Sac {
         }
         w.critic_grads.resize(2 * half, 0.0);
         let (g1, g2) = w.critic_grads.split_at_mut(half);
-        kernel::backward(
-            cl,
-            &params[..half],
-            &w.q1,
-            &mut w.grad_q1,
-            Some(g1),
-            None,
-            &mut w.scratch,
-        );
-        kernel::backward(
-            cl,
-            &params[half..],
-            &w.q2,
-            &mut w.grad_q2,
-            Some(g2),
-            None,
-            &mut w.scratch,
-        );
+        let twins = [
+            (&params[..half], &w.q1, &mut w.grad_q1, g1),
+            (&params[half..], &w.q2, &mut w.grad_q2, g2),
+        ];
+        for (p, tape, grad_q, grads) in twins {
+            kernel::backward(cl, p, tape, grad_q, Some(grads), None, &mut w.scratch);
+        }
         self.critic_opt
             .step_flat(self.cfg.learning_rate, &w.critic_grads);
 
@@ -751,24 +740,13 @@ impl Sac {
             w.grad_q1.push(if first { -1.0 / nf } else { 0.0 });
             w.grad_q2.push(if first { 0.0 } else { -1.0 / nf });
         }
-        kernel::backward(
-            cl,
-            &params[..half],
-            &w.q1,
-            &mut w.grad_q1,
-            None,
-            Some(&mut w.grad_in1),
-            &mut w.scratch,
-        );
-        kernel::backward(
-            cl,
-            &params[half..],
-            &w.q2,
-            &mut w.grad_q2,
-            None,
-            Some(&mut w.grad_in2),
-            &mut w.scratch,
-        );
+        let twins = [
+            (&params[..half], &w.q1, &mut w.grad_q1, &mut w.grad_in1),
+            (&params[half..], &w.q2, &mut w.grad_q2, &mut w.grad_in2),
+        ];
+        for (p, tape, grad_q, grad_in) in twins {
+            kernel::backward(cl, p, tape, grad_q, None, Some(grad_in), &mut w.scratch);
+        }
         let lambda = self.cfg.smoothing as f32;
         let (lo, hi) = bounds;
         w.grad_out.resize(n * 2 * a, 0.0);
