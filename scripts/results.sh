@@ -24,6 +24,9 @@ for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
   p="results/$robot/policy"
   [ -f "$p/policy.json" ] || continue
   $getup eval --policy "$p" --runs 60 --json "results/$robot/eval-rsi-60.json" | tail -n 1
+  if [ -f "results/$robot/last-policy/policy.json" ]; then
+    $getup eval --policy "results/$robot/last-policy" --runs 60 --json "results/$robot/eval-last-rsi-60.json" | tail -n 1
+  fi
   # Snapshots only in results/ (GIFs of every robot would weigh the repository down).
   mkdir -p runs
   $getup render --policy "$p" --init posture:supine --seconds 8 --fps 10 --out "runs/$robot-supine.gif" \
