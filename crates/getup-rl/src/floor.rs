@@ -29,12 +29,13 @@ struct Backward {
     input: bool,
 }
 
-/// Layer sizes of an MLP: input, hidden..., output.
+/// (inputs, outputs) of each layer of an MLP (the layout the update itself uses).
 fn layers(input: usize, hidden: &[usize], output: usize) -> Vec<(usize, usize)> {
-    let mut sizes = vec![input];
-    sizes.extend_from_slice(hidden);
-    sizes.push(output);
-    sizes.windows(2).map(|w| (w[0], w[1])).collect()
+    crate::kernel::MlpLayout::new(input, hidden, output)
+        .layers()
+        .iter()
+        .map(|&(i, o, _)| (i, o))
+        .collect()
 }
 
 fn forward(out: &mut Vec<Gemm>, batch: usize, net: &[(usize, usize)]) {

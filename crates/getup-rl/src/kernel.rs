@@ -10,10 +10,12 @@
 //! Layout: a network's parameters as [`crate::fused::flatten`] lays out burn's `Linear` layers,
 //! per layer the weight (inputs x outputs, row-major) then the bias.
 
-/// Layer sizes of an MLP with ReLU between layers (none after the last).
+/// Layer sizes of an MLP with ReLU between layers (none after the last), and where each
+/// layer's parameters start in the flat vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MlpLayout {
-    sizes: Vec<usize>,
+    /// (inputs, outputs, offset of the weight) of each layer.
+    layers: Vec<(usize, usize, usize)>,
 }
 
 impl MlpLayout {
@@ -21,22 +23,8 @@ impl MlpLayout {
         let mut sizes = vec![input];
         sizes.extend_from_slice(hidden);
         sizes.push(output);
-        MlpLayout { sizes }
-    }
-
-    pub fn input(&self) -> usize {
-        self.sizes[0]
-    }
-
-    pub fn output(&self) -> usize {
-        *self.sizes.last().expect("at least one layer")
-    }
-
-    /// (inputs, outputs, offset of the weight) of each layer.
-    fn layers(&self) -> impl DoubleEndedIterator<Item = (usize, usize, usize)> + '_ {
         let mut offset = 0;
-        let spans: Vec<_> = self
-            .sizes
+        let layers = sizes
             .windows(2)
             .map(|w| {
                 let at = offset;
@@ -44,12 +32,22 @@ impl MlpLayout {
                 (w[0], w[1], at)
             })
             .collect();
-        spans.into_iter()
+        MlpLayout { layers }
+    }
+
+    /// (inputs, outputs, offset of the weight) of each layer.
+    pub fn layers(&self) -> &[(usize, usize, usize)] {
+        &self.layers
+    }
+
+    pub fn input(&self) -> usize {
+        self.layers[0].0
     }
 
     /// Number of parameters.
     pub fn len(&self) -> usize {
-        self.sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
+        let &(i, o, at) = self.layers.last().expect("at least one layer");
+        at + i * o + o
     }
 
     pub fn is_empty(&self) -> bool {
@@ -117,7 +115,7 @@ pub fn forward(
     tape: &mut Tape,
     fill: impl FnOnce(&mut [f32]),
 ) {
-    let layers: Vec<_> = layout.layers().collect();
+    let layers = layout.layers();
     tape.rows = rows;
     tape.inputs.resize_with(layers.len(), Vec::new);
     tape.inputs[0].resize(rows * layout.input(), 0.0);
@@ -167,13 +165,11 @@ pub fn backward(
     tape: &Tape,
     grad_out: &mut Vec<f32>,
     mut grads: Option<&mut [f32]>,
-    grad_in: Option<&mut Vec<f32>>,
+    mut grad_in: Option<&mut Vec<f32>>,
     scratch: &mut Vec<f32>,
 ) {
     let rows = tape.rows;
-    let layers: Vec<_> = layout.layers().collect();
-    let mut grad_in = grad_in;
-    for (l, &(i, o, at)) in layers.iter().enumerate().rev() {
+    for (l, &(i, o, at)) in layout.layers().iter().enumerate().rev() {
         let x = &tape.inputs[l];
         if let Some(g) = grads.as_deref_mut() {
             let (dw, db) = g[at..at + i * o + o].split_at_mut(i * o);

@@ -519,11 +519,7 @@ impl Sac {
         let log_std = bound_log_std(raw, self.cfg.log_std_min, self.cfg.log_std_max);
         let (pi_a, logp) = tanh_gaussian_sample(mean.clone(), log_std, eps);
         let q_pi = self.critic.clone().no_grad().min_q(obs, pi_a);
-        let pre_squash: Vec<f32> = b
-            .reference
-            .iter()
-            .map(|q| q.clamp(-0.995, 0.995).atanh())
-            .collect();
+        let pre_squash: Vec<f32> = b.reference.iter().map(|&q| pre_squash(q)).collect();
         let reference = self.tensor(&pre_squash, n, a, &dev);
         // Compared before the squash: mu against atanh(q). On tanh(mu) the gradient vanishes once
         // the mean saturates, and a saturated policy (joints pinned at their limits) never returns.
@@ -573,15 +569,38 @@ struct Workspace {
     critic_grads: Vec<f32>,
 }
 
-/// Critic inputs: each row the observation, then the action.
-fn fill_critic_input(x: &mut [f32], obs: &[f32], act: &[f32], d: usize, a: usize) {
-    for ((row, o), ac) in x
-        .chunks_exact_mut(d + a)
-        .zip(obs.chunks_exact(d))
-        .zip(act.chunks_exact(a))
-    {
-        row[..d].copy_from_slice(o);
-        row[d..].copy_from_slice(ac);
+/// The smoothing loss's reference, a measured joint angle in action space, taken before the
+/// squash like the mean it is compared with (clamped off +-1, where atanh is infinite).
+fn pre_squash(q: f32) -> f32 {
+    q.clamp(-0.995, 0.995).atanh()
+}
+
+/// Both critics (parameters `params`, the twins one after the other) on rows of (obs, act),
+/// into `q1` and `q2`.
+#[allow(clippy::too_many_arguments)]
+fn forward_twins(
+    layout: &MlpLayout,
+    params: &[f32],
+    q1: &mut Tape,
+    q2: &mut Tape,
+    obs: &[f32],
+    act: &[f32],
+    d: usize,
+    a: usize,
+) {
+    let half = layout.len();
+    let rows = obs.len() / d;
+    for (tape, p) in [(q1, &params[..half]), (q2, &params[half..])] {
+        kernel::forward(layout, p, rows, tape, |x| {
+            for ((row, o), ac) in x
+                .chunks_exact_mut(d + a)
+                .zip(obs.chunks_exact(d))
+                .zip(act.chunks_exact(a))
+            {
+                row[..d].copy_from_slice(o);
+                row[d..].copy_from_slice(ac);
+            }
+        });
     }
 }
 
@@ -652,12 +671,8 @@ impl Sac {
                 None,
             );
         }
-        let target = &self.target_params;
-        for (tape, params) in [(&mut w.q1, &target[..half]), (&mut w.q2, &target[half..])] {
-            kernel::forward(cl, params, n, tape, |x| {
-                fill_critic_input(x, &b.next_obs, &w.pi_a, d, a)
-            });
-        }
+        let (q1, q2) = (&mut w.q1, &mut w.q2);
+        forward_twins(cl, &self.target_params, q1, q2, &b.next_obs, &w.pi_a, d, a);
         let (scale, discount) = (self.cfg.reward_scale as f32, self.cfg.discount as f32);
         w.y.clear();
         w.y.extend((0..n).map(|r| {
@@ -667,11 +682,7 @@ impl Sac {
 
         // Critics: mean (Q1 - y)^2 + mean (Q2 - y)^2.
         let params = self.critic_opt.params();
-        for (tape, p) in [(&mut w.q1, &params[..half]), (&mut w.q2, &params[half..])] {
-            kernel::forward(cl, p, n, tape, |x| {
-                fill_critic_input(x, &b.obs, &b.act, d, a)
-            });
-        }
+        forward_twins(cl, params, &mut w.q1, &mut w.q2, &b.obs, &b.act, d, a);
         let q_mean = w.q1.output.iter().map(|&q| q as f64).sum::<f64>() / n as f64;
         let mut critic_loss = 0.0f64;
         for (tape, grad) in [(&w.q1, &mut w.grad_q1), (&w.q2, &mut w.grad_q2)] {
@@ -725,11 +736,7 @@ impl Sac {
             );
         }
         let params = self.critic_opt.params();
-        for (tape, p) in [(&mut w.q1, &params[..half]), (&mut w.q2, &params[half..])] {
-            kernel::forward(cl, p, n, tape, |x| {
-                fill_critic_input(x, &b.obs, &w.pi_a, d, a)
-            });
-        }
+        forward_twins(cl, params, &mut w.q1, &mut w.q2, &b.obs, &w.pi_a, d, a);
         // d(-mean min Q)/dQ: -1/n into the smaller twin of each row.
         w.q_min.clear();
         w.grad_q1.clear();
@@ -756,7 +763,7 @@ impl Sac {
             for j in 0..a {
                 let k = r * a + j;
                 let mean = w.actor.output[r * 2 * a + j];
-                let diff = mean - b.reference[k].clamp(-0.995, 0.995).atanh();
+                let diff = mean - pre_squash(b.reference[k]);
                 smoothing += (diff * diff) as f64;
                 let action = w.pi_a[k];
                 let grad_action = w.grad_in1[r * (d + a) + d + j] + w.grad_in2[r * (d + a) + d + j];

@@ -304,21 +304,21 @@ fn hand_written_update_matches_autodiff() {
                 "step {step} {what}: {x} vs {y}"
             );
         }
-        close(
-            &flatten(&fast.actor()),
-            &flatten(&reference.actor()),
-            "actor",
-        );
-        close(
-            &flatten(&fast.critic()),
-            &flatten(&reference.critic()),
-            "critic",
-        );
-        close(
-            &flatten(&fast.target()),
-            &flatten(&reference.target()),
-            "target",
-        );
+        for (x, y, what) in [
+            (flatten(&fast.actor()), flatten(&reference.actor()), "actor"),
+            (
+                flatten(&fast.critic()),
+                flatten(&reference.critic()),
+                "critic",
+            ),
+            (
+                flatten(&fast.target()),
+                flatten(&reference.target()),
+                "target",
+            ),
+        ] {
+            close(&x, &y, what);
+        }
     }
     close(
         &flatten(&fast.deployed_actor()),
