@@ -7,6 +7,11 @@ use getup_task::{FallRecovery, InitMode, TaskConfig};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 fn per_second(count: usize, start: Instant) -> f64 {
     count as f64 / start.elapsed().as_secs_f64()
 }
@@ -53,6 +58,14 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut next = vec![0.0f32; n_envs * d];
     let mut out = vec![Default::default(); n_envs];
+    // The first resets' settling ran before the clock started: count only what follows.
+    let physics_time = |v: &VecEnv<FallRecovery>| -> f64 {
+        v.envs()
+            .iter()
+            .map(|e| e.world().physics_time().as_secs_f64())
+            .sum()
+    };
+    let physics_before = physics_time(&v);
     let (start, mut steps) = (Instant::now(), 0usize);
     while start.elapsed().as_secs_f64() < seconds {
         let actions: Vec<f32> = (0..n_envs * a)
@@ -62,13 +75,50 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
         steps += n_envs;
     }
     let wall = start.elapsed().as_secs_f64();
-    let physics: f64 = v
-        .envs()
-        .iter()
-        .map(|e| e.world().physics_time().as_secs_f64())
-        .sum();
+    let physics = physics_time(&v) - physics_before;
     let threads = n_envs.min(std::thread::available_parallelism().map_or(1, |n| n.get()));
     (steps as f64 / wall, 1.0 - physics / (wall * threads as f64))
+}
+
+/// Task steps/s of `threads` threads that each step their own environment with no
+/// synchronisation at all: the most this machine gives for this workload (shared caches, memory
+/// bandwidth and clock limit it, not our code), against which the batched scaling is judged.
+fn independent_task_rate(
+    robot: &std::sync::Arc<getup_sim::Robot>,
+    threads: usize,
+    seconds: f64,
+) -> f64 {
+    let steps: usize = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    let mut env =
+                        FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
+                            .expect("robot checked");
+                    let mut obs = vec![0.0f32; env.obs_dim()];
+                    env.reset(t as u64, &mut obs);
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(t as u64);
+                    let mut action = vec![0.0f32; env.act_dim()];
+                    let (start, mut steps) = (Instant::now(), 0usize);
+                    while start.elapsed().as_secs_f64() < seconds {
+                        action
+                            .iter_mut()
+                            .for_each(|x| *x = rng.random_range(-1.0..1.0));
+                        if env.step(&action, &mut obs).done() {
+                            env.reset((steps + t) as u64, &mut obs);
+                        }
+                        steps += 1;
+                    }
+                    steps
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| w.join().expect("bench thread"))
+            .sum()
+    });
+    steps as f64 / seconds
 }
 
 /// Updates per second; `autodiff`: through burn's autodiff instead of the hand-written update.
@@ -124,30 +174,47 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("getup bench: {cores} cores, {seconds} s per measurement");
     println!(
-        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>12} {:>9}",
+        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>9} {:>12} {:>9}",
         "robot",
         "physics st/s",
         "task st/s 1",
         &format!("task st/s {}", 4 * cores),
         "scaling",
+        "machine",
         "non-physics",
         "vs bench"
     );
     for name in robots {
         let robot = load_robot(name)?;
         let physics = physics_rate(&robot, seconds);
-        let (one, outside) = task_rate(&robot, 1, seconds);
-        let (all, _) = task_rate(&robot, 4 * cores, seconds);
+        // This machine's speed wanders with its neighbours' load: the four rates are measured
+        // in turn, in short slices, and each reported as its median, so the ratios compare
+        // like with like.
+        let slices = 5;
+        let slice = seconds / slices as f64;
+        let mut rates = [vec![], vec![], vec![], vec![], vec![]];
+        for _ in 0..slices {
+            let (one, outside) = task_rate(&robot, 1, slice);
+            rates[0].push(one);
+            rates[1].push(outside);
+            rates[2].push(task_rate(&robot, 4 * cores, slice).0);
+            rates[3].push(independent_task_rate(&robot, 1, slice));
+            rates[4].push(independent_task_rate(&robot, cores, slice));
+        }
+        let [one, outside, all, alone, together] = rates.map(median);
+        // machine: the same, for one unsynchronised environment per core (the ceiling).
+        let machine = together / alone;
         let ideal = physics / TaskConfig::default().substeps() as f64;
         // non-physics: share of a task step's time outside mj_step; vs bench: task steps/s against
         // the physics-only rate / 20 (different states and contacts, so only indicative).
         println!(
-            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>11.1}% {:>8.1}%",
+            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>8.2}x {:>11.1}% {:>8.1}%",
             name,
             physics,
             one,
             all,
             all / one,
+            machine,
             100.0 * outside,
             100.0 * (1.0 - one / ideal),
         );

@@ -77,45 +77,135 @@ impl<E: Env> VecEnv<E> {
     /// Steps every environment with its row of `actions` (`len() x act_dim`). The next
     /// observation of each is written to `next_obs` (`len() x obs_dim`); environments whose
     /// episode ended are reset, and `observations()` then holds their new first observation.
+    ///
+    /// One rayon task per environment, reset included: work-stealing evens out environments
+    /// whose steps cost more (more contacts, a settling reset), where fixed chunks wait for
+    /// the slowest. Each environment's seeds are its own, so the result does not depend on
+    /// which thread ran it.
     pub fn step(&mut self, actions: &[f32], next_obs: &mut [f32], out: &mut [VecStep]) {
-        let (d, a) = (self.obs_dim, self.act_dim);
-        let n = self.envs.len();
-        let threads = std::thread::available_parallelism()
-            .map_or(1, |t| t.get())
-            .min(n);
-        let chunk = n.div_ceil(threads);
-        let step_chunk = |envs: &mut [E], acts: &[f32], obs: &mut [f32], outs: &mut [VecStep]| {
-            for (k, env) in envs.iter_mut().enumerate() {
-                let s = env.step(&acts[k * a..(k + 1) * a], &mut obs[k * d..(k + 1) * d]);
-                outs[k] = VecStep {
-                    step: s,
-                    reset: s.done(),
-                };
+        use rayon::prelude::*;
+        let (d, a, stride) = (self.obs_dim, self.act_dim, self.seed_stride);
+        let step_one = |env: &mut E,
+                        act: &[f32],
+                        next: &mut [f32],
+                        obs: &mut [f32],
+                        o: &mut VecStep,
+                        seed: &mut u64| {
+            let s = env.step(act, next);
+            *o = VecStep {
+                step: s,
+                reset: s.done(),
+            };
+            if s.done() {
+                env.reset(*seed, obs);
+                *seed += stride;
+            } else {
+                obs.copy_from_slice(next);
             }
         };
-        if threads == 1 {
-            // One chunk: step here, without handing work to another thread.
-            step_chunk(&mut self.envs, actions, next_obs, out);
-        } else {
-            // A rayon pool measured no faster here than scoped threads (noisy machine); kept simple.
-            std::thread::scope(|scope| {
-                let work = self
-                    .envs
-                    .chunks_mut(chunk)
-                    .zip(actions.chunks(chunk * a))
-                    .zip(next_obs.chunks_mut(chunk * d))
-                    .zip(out.chunks_mut(chunk));
-                for (((envs, acts), obs), outs) in work {
-                    scope.spawn(move || step_chunk(envs, acts, obs, outs));
-                }
-            });
-        }
-        for i in 0..n {
-            if out[i].reset {
-                self.reset_one(i);
-            } else {
-                self.obs[i * d..(i + 1) * d].copy_from_slice(&next_obs[i * d..(i + 1) * d]);
+        if rayon::current_num_threads() == 1 || self.envs.len() == 1 {
+            // Nothing to share: step here, without handing work to another thread.
+            let work = self
+                .envs
+                .iter_mut()
+                .zip(actions.chunks(a))
+                .zip(next_obs.chunks_mut(d))
+                .zip(self.obs.chunks_mut(d))
+                .zip(out.iter_mut())
+                .zip(self.next_seed.iter_mut());
+            for (((((env, act), next), obs), o), seed) in work {
+                step_one(env, act, next, obs, o, seed);
             }
+        } else {
+            self.envs
+                .par_iter_mut()
+                .zip(actions.par_chunks(a))
+                .zip(next_obs.par_chunks_mut(d))
+                .zip(self.obs.par_chunks_mut(d))
+                .zip(out.par_iter_mut())
+                .zip(self.next_seed.par_iter_mut())
+                .for_each(|(((((env, act), next), obs), o), seed)| {
+                    step_one(env, act, next, obs, o, seed)
+                });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::toy::PointMass;
+
+    /// Steps `n` point masses through several episodes (resets included) with actions that
+    /// depend on the observations; returns every step's observations and outcomes.
+    fn run(n: usize, steps: usize) -> (Vec<f32>, Vec<Step>) {
+        let mut v = VecEnv::new((0..n).map(|_| PointMass::new()).collect(), 7);
+        let (mut obs_log, mut steps_log) = (vec![], vec![]);
+        let mut next = vec![0.0; n * 4];
+        let mut out = vec![VecStep::default(); n];
+        for _ in 0..steps {
+            let actions: Vec<f32> = v
+                .observations()
+                .chunks(4)
+                .flat_map(|o| [-o[0] - o[2], 0.5 - o[1]])
+                .collect();
+            v.step(&actions, &mut next, &mut out);
+            obs_log.extend_from_slice(&next);
+            obs_log.extend_from_slice(v.observations());
+            steps_log.extend(out.iter().map(|o| o.step));
+        }
+        (obs_log, steps_log)
+    }
+
+    #[test]
+    fn batched_steps_and_resets_match_one_env_at_a_time() {
+        let (n, steps) = (6, 3 * PointMass::HORIZON + 5);
+        let (obs, outcomes) = run(n, steps);
+        // The same, serially: environment i's k-th episode is seeded 7 + i + k n.
+        let mut envs: Vec<_> = (0..n).map(|_| PointMass::new()).collect();
+        let mut cur = vec![vec![0.0f32; 4]; n];
+        let mut episode = vec![0u64; n];
+        for (i, e) in envs.iter_mut().enumerate() {
+            e.reset(7 + i as u64, &mut cur[i]);
+        }
+        let (mut want_obs, mut want_steps) = (vec![], vec![]);
+        let mut resets = 0;
+        for _ in 0..steps {
+            let mut next = vec![vec![0.0f32; 4]; n];
+            for i in 0..n {
+                let a = [-cur[i][0] - cur[i][2], 0.5 - cur[i][1]];
+                let s = envs[i].step(&a, &mut next[i]);
+                want_steps.push(s);
+                cur[i] = next[i].clone();
+                if s.done() {
+                    episode[i] += 1;
+                    resets += 1;
+                    envs[i].reset(7 + i as u64 + episode[i] * n as u64, &mut cur[i]);
+                }
+            }
+            want_obs.extend(next.concat());
+            want_obs.extend(cur.concat());
+        }
+        assert_eq!(
+            resets,
+            3 * n,
+            "the run spans several episodes of each environment"
+        );
+        assert_eq!(outcomes, want_steps);
+        assert_eq!(obs, want_obs);
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_number_of_threads() {
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| run(5, 2 * PointMass::HORIZON + 3))
+        };
+        let one = on(1);
+        assert_eq!(one, on(3));
+        assert_eq!(one, on(4));
     }
 }
