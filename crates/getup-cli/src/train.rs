@@ -5,7 +5,7 @@ use crate::load_robot;
 use crate::plot::{Series, line_chart};
 use anyhow::{Context, Result, bail};
 use getup_rl::checkpoint::{save_policy, write_atomically};
-use getup_rl::{Env, Learner, LearnerConfig, SacConfig, evaluate};
+use getup_rl::{Env, Learner, LearnerConfig, SacConfig, evaluate_many};
 use getup_task::{FallRecovery, InitMode, TaskConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
@@ -160,14 +160,19 @@ pub fn train(
         .map(|_| make_env(&cfg, &robot))
         .collect::<Result<Vec<_>>>()?;
     let mut learner = Learner::new(cfg.learner.clone(), cfg.sac.clone(), envs);
-    let mut test_env = make_env(&cfg, &robot)?;
-    // Random falls settled as `getup eval` settles them.
-    let mut validation_env = FallRecovery::new(
-        robot.clone(),
-        crate::eval::eval_task(&cfg.task, &InitMode::Rsi),
-        InitMode::Rsi,
-    )
-    .map_err(anyhow::Error::msg)?;
+    // After each episode: the test rollout (environment 0) and the validation falls (the
+    // others, settled as `getup eval` settles them), all at once, one task each.
+    let mut eval_envs = vec![make_env(&cfg, &robot)?];
+    for _ in 0..cfg.validation_falls {
+        eval_envs.push(
+            FallRecovery::new(
+                robot.clone(),
+                crate::eval::eval_task(&cfg.task, &InitMode::Rsi),
+                InitMode::Rsi,
+            )
+            .map_err(anyhow::Error::msg)?,
+        );
+    }
     let test_posture = robot.spec.initial_states.test_posture.clone();
     let header = task_header(&cfg);
 
@@ -225,27 +230,21 @@ pub fn train(
             break;
         }
         let stats = learner.run(cfg.samples_per_episode);
-        let (test_return, test_success, _) = evaluate(
-            &mut test_env,
-            &mut learner.sac,
+        let sampler = learner.sac.deployed_sampler();
+        let results = evaluate_many(
+            &mut eval_envs,
+            &sampler,
             &learner.normalizer,
-            |e: &mut FallRecovery, o: &mut [f32]| {
-                e.reset_to_posture(&test_posture, o)
-                    .expect("test posture exists")
+            |i, e: &mut FallRecovery, o: &mut [f32]| match i {
+                0 => e
+                    .reset_to_posture(&test_posture, o)
+                    .expect("test posture exists"),
+                k => e.reset(VALIDATION_SEED_BASE + k as u64 - 1, o),
             },
         );
+        let (test_return, test_success, _) = results[0];
         let validation_success = (cfg.validation_falls > 0).then(|| {
-            let stood = (0..cfg.validation_falls as u64)
-                .filter(|k| {
-                    evaluate(
-                        &mut validation_env,
-                        &mut learner.sac,
-                        &learner.normalizer,
-                        |e: &mut FallRecovery, o: &mut [f32]| e.reset(VALIDATION_SEED_BASE + k, o),
-                    )
-                    .1
-                })
-                .count();
+            let stood = results[1..].iter().filter(|r| r.1).count();
             stood as f64 / cfg.validation_falls as f64
         });
         let n = stats.episode_returns.len().max(1) as f64;

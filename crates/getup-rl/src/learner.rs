@@ -318,13 +318,46 @@ pub fn evaluate<E: Env>(
     normalizer: &Normalizer,
     start: impl FnOnce(&mut E, &mut [f32]),
 ) -> (f64, bool, usize) {
+    rollout(env, normalizer, start, |x| sac.act(x, 1, true))
+}
+
+/// Deterministic rollouts of one frozen policy, one per environment, in parallel (a rayon task
+/// each); `start(i, env, obs)` resets environment `i`. Results in environment order, the same
+/// as [`evaluate`]'s one after another.
+pub fn evaluate_many<E: Env + Send>(
+    envs: &mut [E],
+    sampler: &ActorSampler,
+    normalizer: &Normalizer,
+    start: impl Fn(usize, &mut E, &mut [f32]) + Sync,
+) -> Vec<(f64, bool, usize)> {
+    use rayon::prelude::*;
+    envs.par_iter_mut()
+        .enumerate()
+        .map(|(i, env)| {
+            let mut policy = sampler.clone();
+            rollout(
+                env,
+                normalizer,
+                |e, o| start(i, e, o),
+                |x| policy.act(x, 1, true),
+            )
+        })
+        .collect()
+}
+
+fn rollout<E: Env>(
+    env: &mut E,
+    normalizer: &Normalizer,
+    start: impl FnOnce(&mut E, &mut [f32]),
+    mut act: impl FnMut(&[f32]) -> Vec<f32>,
+) -> (f64, bool, usize) {
     let mut obs = vec![0.0f32; env.obs_dim()];
     start(env, &mut obs);
     let (mut ret, mut steps) = (0.0, 0);
     loop {
         let mut x = obs.clone();
         normalizer.apply(&mut x);
-        let a = sac.act(&x, 1, true);
+        let a = act(&x);
         let s = env.step(&a, &mut obs);
         ret += s.reward as f64;
         steps += 1;

@@ -16,7 +16,7 @@ pub mod vec_env;
 
 pub use checkpoint::{CheckpointError, Policy, PolicyMeta};
 pub use env::{Env, Step};
-pub use learner::{CollectStats, Learner, LearnerConfig, evaluate};
+pub use learner::{CollectStats, Learner, LearnerConfig, evaluate, evaluate_many};
 pub use normalizer::Normalizer;
 pub use replay::{Batch, Replay};
 pub use sac::{Entropy, Sac, SacConfig, UpdateStats};

@@ -197,6 +197,7 @@ fn init_uniform<M: Module>(module: M, rng: &mut ChaCha8Rng) -> M {
 }
 
 /// A frozen actor that samples actions (see [`Sac::sampler`]).
+#[derive(Clone)]
 pub struct ActorSampler {
     actor: Actor,
     device: Device,
@@ -422,15 +423,26 @@ impl Sac {
     /// The actor is the deployed one (the average, when on).
     pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
         let seed = rand::Rng::random(&mut self.rng);
-        let actor = match &self.deployed {
+        let actor = self.cached_deployed();
+        self.sampler_of(actor, seed).act(obs, rows, deterministic)
+    }
+
+    fn cached_deployed(&mut self) -> Actor {
+        match &self.deployed {
             Some(a) => a.clone(),
             None => {
                 let a = self.deployed_actor();
                 self.deployed = Some(a.clone());
                 a
             }
-        };
-        self.sampler_of(actor, seed).act(obs, rows, deterministic)
+        }
+    }
+
+    /// A frozen copy of the deployed actor for deterministic rollouts on other threads
+    /// (see [`crate::learner::evaluate_many`]); the learner's random stream is left as it is.
+    pub fn deployed_sampler(&mut self) -> ActorSampler {
+        let actor = self.cached_deployed();
+        self.sampler_of(actor, 0)
     }
 
     /// The actor that test rollouts use and policies save: the parameter average when

@@ -2,7 +2,7 @@
 
 use getup_rl::Env;
 use getup_rl::toy::PointMass;
-use getup_rl::{Learner, LearnerConfig, SacConfig, evaluate};
+use getup_rl::{Learner, LearnerConfig, SacConfig, evaluate, evaluate_many};
 
 #[test]
 fn sac_learns_to_hold_a_point_mass_at_the_origin() {
@@ -42,6 +42,15 @@ fn sac_learns_to_hold_a_point_mass_at_the_origin() {
     let before = score(&mut learner, &mut env);
     learner.run(12_000);
     let after = score(&mut learner, &mut env);
+    // The parallel rollouts the trainer uses give the same results, in order, as one at a time.
+    let mut envs: Vec<_> = (0..10).map(|_| PointMass::new()).collect();
+    let sampler = learner.sac.deployed_sampler();
+    let parallel = evaluate_many(&mut envs, &sampler, &learner.normalizer, |i, e, o| {
+        e.reset(10_000 + i as u64, o)
+    });
+    let parallel_mean = parallel.iter().map(|r| r.0).sum::<f64>() / 10.0;
+    assert_eq!(parallel_mean, after);
+    assert!(parallel.iter().all(|r| r.2 == PointMass::HORIZON));
     // Optimal play scores ~40 of 50; random drifting scores far less.
     assert!(
         after > 25.0 && after > before + 10.0,
