@@ -140,14 +140,7 @@ pub fn forward(
             &mut out,
             false,
         );
-        // Bias and ReLU in one pass.
-        let relu = l != last;
-        for row in out.chunks_exact_mut(o) {
-            for (v, b) in row.iter_mut().zip(bias) {
-                let z = *v + b;
-                *v = if relu { z.max(0.0) } else { z };
-            }
-        }
+        add_bias(&mut out, bias, l != last);
         if l == last {
             tape.output = out;
         } else {
@@ -174,27 +167,52 @@ pub fn backward(
         if let Some(g) = grads.as_deref_mut() {
             let (dw, db) = g[at..at + i * o + o].split_at_mut(i * o);
             gemm(i, rows, o, x, true, grad_out, false, dw, false);
-            db.iter_mut().for_each(|v| *v = 0.0);
-            for row in grad_out.chunks_exact(o) {
-                for (d, v) in db.iter_mut().zip(row) {
-                    *d += v;
-                }
-            }
+            column_sums(db, grad_out);
         }
         let w = &params[at..at + i * o];
         if l > 0 {
             scratch.resize(rows * i, 0.0);
             gemm(rows, o, i, grad_out, false, w, true, scratch, false);
-            // ReLU: the gradient passes where the layer's input (a ReLU output) is positive
-            // (a select, not a branch, so that it vectorises).
-            for (d, &v) in scratch.iter_mut().zip(x) {
-                *d = if v > 0.0 { *d } else { 0.0 };
-            }
+            relu_mask(scratch, x);
             std::mem::swap(grad_out, scratch);
         } else if let Some(gi) = grad_in.take() {
             gi.resize(rows * i, 0.0);
             gemm(rows, o, i, grad_out, false, w, true, gi, false);
         }
+    }
+}
+
+// The elementwise passes between the products, compiled for AVX-512 and AVX2 as well and
+// picked at run time (the crate itself targets baseline x86-64).
+
+/// Bias, then ReLU when `relu`, in one pass over `out` (rows x bias.len()).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
+fn add_bias(out: &mut [f32], bias: &[f32], relu: bool) {
+    for row in out.chunks_exact_mut(bias.len()) {
+        for (v, b) in row.iter_mut().zip(bias) {
+            let z = *v + b;
+            *v = if relu { z.max(0.0) } else { z };
+        }
+    }
+}
+
+/// The bias gradient: `sums` = the column sums of `rows` (n x sums.len()).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
+fn column_sums(sums: &mut [f32], rows: &[f32]) {
+    sums.iter_mut().for_each(|v| *v = 0.0);
+    for row in rows.chunks_exact(sums.len()) {
+        for (d, v) in sums.iter_mut().zip(row) {
+            *d += v;
+        }
+    }
+}
+
+/// ReLU's backward: the gradient passes where the layer's input (a ReLU output) is positive
+/// (a select, not a branch, so that it vectorises).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
+fn relu_mask(grad: &mut [f32], relu_out: &[f32]) {
+    for (d, &v) in grad.iter_mut().zip(relu_out) {
+        *d = if v > 0.0 { *d } else { 0.0 };
     }
 }
 
