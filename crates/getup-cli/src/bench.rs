@@ -132,21 +132,7 @@ fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64, autodiff: boo
         act,
         0,
     );
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
-    let mut rand_vec = |n: usize| {
-        (0..n)
-            .map(|_| rng.random_range(-1.0f32..1.0))
-            .collect::<Vec<_>>()
-    };
-    let b = Batch {
-        size: batch,
-        obs: rand_vec(batch * obs),
-        act: rand_vec(batch * act),
-        reward: rand_vec(batch),
-        next_obs: rand_vec(batch * obs),
-        terminal: vec![0.0; batch],
-        reference: rand_vec(batch * act),
-    };
+    let b = Batch::random(batch, obs, act, 2);
     1.0 / floor::median_seconds(seconds, || {
         if autodiff {
             sac.update_autodiff(&b);

@@ -3,7 +3,6 @@
 //! (defaults 2000, 128, 45, 12: A1's sizes), e.g. under `perf record`.
 
 use getup_rl::{Batch, Sac, SacConfig};
-use rand::{Rng, SeedableRng};
 use std::time::Instant;
 
 fn main() {
@@ -18,21 +17,7 @@ fn main() {
         ..SacConfig::default()
     };
     let mut sac = Sac::new(cfg, obs, act, 0);
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    let mut v = |n: usize| {
-        (0..n)
-            .map(|_| rng.random_range(-1.0f32..1.0))
-            .collect::<Vec<_>>()
-    };
-    let b = Batch {
-        size: batch,
-        obs: v(batch * obs),
-        act: v(batch * act),
-        reward: v(batch),
-        next_obs: v(batch * obs),
-        terminal: vec![0.0; batch],
-        reference: v(batch * act),
-    };
+    let b = Batch::random(batch, obs, act, 0);
     let start = Instant::now();
     for _ in 0..updates {
         sac.update(&b);

@@ -30,6 +30,25 @@ pub struct Batch {
     pub reference: Vec<f32>,
 }
 
+impl Batch {
+    /// A batch of uniform values in [-1, 1) (no terminals), for benchmarks and profiling.
+    pub fn random(size: usize, obs_dim: usize, act_dim: usize, seed: u64) -> Batch {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut uniform =
+            |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect() };
+        Batch {
+            size,
+            obs: uniform(size * obs_dim),
+            act: uniform(size * act_dim),
+            reward: uniform(size),
+            next_obs: uniform(size * obs_dim),
+            terminal: vec![0.0; size],
+            reference: uniform(size * act_dim),
+        }
+    }
+}
+
 impl Replay {
     /// Allocates lazily: memory grows with the number of stored transitions up to `capacity`.
     pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Replay {
