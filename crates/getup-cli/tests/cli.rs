@@ -345,3 +345,37 @@ fn a_training_config_names_only_what_it_changes_and_typos_are_named() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn bench_reports_every_figure_for_each_robot() {
+    let out = getup(&["bench", "--robots", "spotmicro", "--seconds", "0.3"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row: Vec<&str> = text
+        .lines()
+        .find(|l| l.starts_with("spotmicro "))
+        .expect("a row for the robot")
+        .split_whitespace()
+        .collect();
+    // physics, task 1 env, task 8 envs, scaling, machine ceiling, non-physics share, vs bench.
+    assert_eq!(row.len(), 8, "{row:?}");
+    let number = |s: &str| -> f64 { s.trim_end_matches(['x', '%']).parse().expect(s) };
+    for col in &row[1..6] {
+        assert!(number(col) > 0.0, "{row:?}");
+    }
+    let non_physics = number(row[6]);
+    assert!((0.0..100.0).contains(&non_physics), "{row:?}");
+    for needle in [
+        "batch 128:",
+        "batch 256:",
+        "that floor",
+        "policy inference",
+        "replay buffer",
+    ] {
+        assert!(text.contains(needle), "no '{needle}' in\n{text}");
+    }
+}
