@@ -55,6 +55,10 @@ pub struct SacConfig {
     /// online actor stood up from 15/60 random falls at the end, the average from 58/60
     /// (README, "Averaged policy").
     pub policy_average: f64,
+    /// Beyond the paper: the policy's log-std at the start of training (the bias of its log-std
+    /// outputs; the weights stay small). None: the middle of the bounds, -1.5 (std 0.22), which
+    /// throws a standing humanoid over (README, "The other robots").
+    pub initial_log_std: Option<f64>,
 }
 
 impl Default for SacConfig {
@@ -76,6 +80,7 @@ impl Default for SacConfig {
             log_std_max: 2.0,
             reward_scale: 0.1,
             policy_average: 0.0005,
+            initial_log_std: None,
         }
     }
 }
@@ -276,6 +281,23 @@ impl Sac {
             Actor::new(obs_dim, act_dim, &cfg.hidden, &device),
             &mut init_rng,
         );
+        let actor = match cfg.initial_log_std {
+            Some(log_std) => {
+                let (lo, hi) = (cfg.log_std_min, cfg.log_std_max);
+                assert!(
+                    lo < log_std && log_std < hi,
+                    "initial_log_std {log_std} must lie inside the log-std bounds ({lo}, {hi})"
+                );
+                // Inverse of `bound_log_std`.
+                let raw = (2.0 * (log_std - lo) / (hi - lo) - 1.0).atanh() as f32;
+                let layout = MlpLayout::new(obs_dim, &cfg.hidden, 2 * act_dim);
+                let &(i, o, at) = layout.layers().last().expect("an output layer");
+                let mut params = flatten(&actor);
+                params[at + i * o + act_dim..at + i * o + o].fill(raw);
+                unflatten(actor, &params)
+            }
+            None => actor,
+        };
         let critic = init_uniform(
             Critic::new(obs_dim, act_dim, &cfg.hidden, &device),
             &mut init_rng,

@@ -330,3 +330,25 @@ fn hand_written_update_matches_autodiff() {
     let (f, r) = (fast.update_autodiff(&b), reference.update(&b));
     assert!((f.actor_loss - r.actor_loss).abs() <= 1e-4 * r.actor_loss.abs().max(1.0));
 }
+
+#[test]
+fn initial_log_std_sets_the_starting_exploration() {
+    let log_std_of = |initial: Option<f64>| {
+        let cfg = SacConfig {
+            initial_log_std: initial,
+            ..SacConfig::default()
+        };
+        let (lo, hi) = (cfg.log_std_min, cfg.log_std_max);
+        let sac = Sac::new(cfg, 45, 12, 0);
+        let obs: Vec<f32> = (0..32 * 45)
+            .map(|i| ((i * 7 % 13) as f32 / 6.5) - 1.0)
+            .collect();
+        let (_, raw) = sac.actor().valid().forward(t(&obs, 32, 45));
+        let v = vals(getup_rl::sac::bound_log_std(raw, lo, hi));
+        v.iter().sum::<f32>() / v.len() as f32
+    };
+    // Default: the middle of [-5, 2].
+    assert!((log_std_of(None) + 1.5).abs() < 0.3);
+    assert!((log_std_of(Some(-3.5)) + 3.5).abs() < 0.3);
+    assert!((log_std_of(Some(0.5)) - 0.5).abs() < 0.3);
+}
