@@ -55,9 +55,11 @@ pub struct SacConfig {
     /// online actor stood up from 15/60 random falls at the end, the average from 58/60
     /// (README, "Averaged policy").
     pub policy_average: f64,
-    /// Beyond the paper: the policy's log-std at the start of training (the bias of its log-std
-    /// outputs; the weights stay small). None: the middle of the bounds, -1.5 (std 0.22), which
-    /// throws a standing humanoid over (README, "The other robots").
+    /// Beyond the paper: start from the policy N(action centre, exp(initial_log_std)^2) before
+    /// the tanh: the mean outputs' weights and biases zeroed, the log-std outputs' biases set
+    /// (their weights stay small). None: the random initialisation, whose log-std is about the
+    /// middle of the bounds, -1.5 (std 0.22), which throws a standing humanoid over (README,
+    /// "The other robots"), and whose means are not zero.
     pub initial_log_std: Option<f64>,
 }
 
@@ -293,7 +295,13 @@ impl Sac {
                 let layout = MlpLayout::new(obs_dim, &cfg.hidden, 2 * act_dim);
                 let &(i, o, at) = layout.layers().last().expect("an output layer");
                 let mut params = flatten(&actor);
-                params[at + i * o + act_dim..at + i * o + o].fill(raw);
+                let (weights, biases) = params[at..at + i * o + o].split_at_mut(i * o);
+                // Row-major inputs x outputs: output k's weights are column k.
+                for row in weights.chunks_exact_mut(o) {
+                    row[..act_dim].fill(0.0);
+                }
+                biases[..act_dim].fill(0.0);
+                biases[act_dim..].fill(raw);
                 unflatten(actor, &params)
             }
             None => actor,

@@ -343,12 +343,20 @@ fn initial_log_std_sets_the_starting_exploration() {
         let obs: Vec<f32> = (0..32 * 45)
             .map(|i| ((i * 7 % 13) as f32 / 6.5) - 1.0)
             .collect();
-        let (_, raw) = sac.actor().valid().forward(t(&obs, 32, 45));
+        let (mean, raw) = sac.actor().valid().forward(t(&obs, 32, 45));
         let v = vals(getup_rl::sac::bound_log_std(raw, lo, hi));
-        v.iter().sum::<f32>() / v.len() as f32
+        let largest_mean = vals(mean).iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        (v.iter().sum::<f32>() / v.len() as f32, largest_mean)
     };
-    // Default: the middle of [-5, 2].
-    assert!((log_std_of(None) + 1.5).abs() < 0.3);
-    assert!((log_std_of(Some(-3.5)) + 3.5).abs() < 0.3);
-    assert!((log_std_of(Some(0.5)) - 0.5).abs() < 0.3);
+    // Default: the middle of [-5, 2], means of a random network.
+    let (log_std, mean) = log_std_of(None);
+    assert!(
+        (log_std + 1.5).abs() < 0.3 && mean > 1e-3,
+        "{log_std} {mean}"
+    );
+    for want in [-3.5, 0.5] {
+        let (log_std, mean) = log_std_of(Some(want));
+        assert!((log_std as f64 - want).abs() < 0.3, "{log_std}");
+        assert_eq!(mean, 0.0, "starts at the action centre");
+    }
 }
