@@ -71,6 +71,26 @@ fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Resu
 /// Seeds of the validation falls: their own range, above `eval::EVAL_SEED_BASE`'s starts.
 const VALIDATION_SEED_BASE: u64 = 2_000_000_000;
 
+/// Set by the first SIGINT or SIGTERM: training stops after the episode in progress and writes
+/// its checkpoint (nothing is lost); a second signal ends the process at once.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn request_stop(_signal: libc::c_int) {
+    if STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        // Async-signal-safe: no destructors, no locks.
+        unsafe { libc::_exit(130) };
+    }
+}
+
+fn stop_on_signals() {
+    let handler = request_stop as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    // SAFETY: the handler only touches an atomic and calls _exit, both async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, handler);
+        libc::signal(libc::SIGTERM, handler);
+    }
+}
+
 /// How `best/` ranks policies: validation falls stood up from, then the test return.
 fn score(row: &CurveRow) -> (f64, f64) {
     (row.validation_success.unwrap_or(0.0), row.test_return)
@@ -221,12 +241,22 @@ pub fn train(
         .fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |a, b| {
             if b > a { b } else { a }
         });
+    stop_on_signals();
     loop {
         let done = match budget {
             Budget::Episodes(n) => rows.len() >= n,
             Budget::Minutes(m) => start.elapsed().as_secs_f64() >= m * 60.0,
         };
         if done {
+            break;
+        }
+        if STOP.load(std::sync::atomic::Ordering::SeqCst) {
+            bar.suspend(|| {
+                eprintln!(
+                    "stopping after episode {} (signal): checkpoint written, `--resume` continues",
+                    rows.len()
+                )
+            });
             break;
         }
         let stats = learner.run(cfg.samples_per_episode);

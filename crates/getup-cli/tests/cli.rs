@@ -379,3 +379,69 @@ fn bench_reports_every_figure_for_each_robot() {
         assert!(text.contains(needle), "no '{needle}' in\n{text}");
     }
 }
+
+#[test]
+fn a_signal_stops_training_after_the_episode_with_its_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("getup-cli-signal-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let cfg = dir.with_extension("toml");
+    std::fs::write(
+        &cfg,
+        r#"robot = "a1"
+init = "ksi"
+seed = 0
+samples_per_episode = 100
+checkpoint_every = 1000
+[learner]
+num_envs = 2
+warmup_steps = 100
+updates_per_step = 0.05
+[sac]
+hidden = [16, 16]
+batch_size = 16
+replay_capacity = 2000
+"#,
+    )
+    .unwrap();
+    let d = dir.to_str().unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_getup"))
+        .args(["train", "--config", cfg.to_str().unwrap(), "--out", d])
+        .args(["--episodes", "100000"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("getup runs");
+    let curve = dir.join("curve.csv");
+    let rows =
+        || std::fs::read_to_string(&curve).map_or(0, |t| t.lines().count().saturating_sub(1));
+    let started = std::time::Instant::now();
+    while rows() < 2 {
+        assert!(started.elapsed().as_secs() < 300, "no episodes written");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // SAFETY: a plain kill(2) of our own child.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("stopping after episode"), "{stderr}");
+    // The checkpoint (otherwise only every 1000 episodes) holds every episode of the curve.
+    let n = rows();
+    let resumed = getup(&[
+        "train",
+        "--out",
+        d,
+        "--resume",
+        "--episodes",
+        &(n + 1).to_string(),
+    ]);
+    let text = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{text}");
+    assert!(
+        text.contains(&format!("at episode {n},")),
+        "{n} rows; {text}"
+    );
+    assert_eq!(rows(), n + 1);
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(&cfg).ok();
+}
