@@ -1,4 +1,4 @@
-//! Many environments stepped together, one thread per chunk, deterministic in result.
+//! Many environments stepped together, one rayon task each, deterministic in result.
 
 use crate::env::{Env, Step};
 
