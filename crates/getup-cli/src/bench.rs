@@ -7,11 +7,6 @@ use getup_task::{FallRecovery, InitMode, TaskConfig};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn per_second(count: usize, start: Instant) -> f64 {
     count as f64 / start.elapsed().as_secs_f64()
 }
@@ -187,7 +182,7 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
             rates[3].push(independent_task_rate(&robot, 1, slice));
             rates[4].push(independent_task_rate(&robot, cores, slice));
         }
-        let [one, outside, all, alone, together] = rates.map(median);
+        let [one, outside, all, alone, together] = rates.map(floor::median);
         // machine: the same, for one unsynchronised environment per core (the ceiling).
         let machine = together / alone;
         let ideal = physics / TaskConfig::default().substeps() as f64;

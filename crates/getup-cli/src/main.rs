@@ -286,6 +286,13 @@ fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
     if let Some(u) = args.updates_per_step {
         cfg.learner.updates_per_step = u;
     }
+    cfg.sac.check().map_err(|e| {
+        let from = args
+            .config
+            .as_ref()
+            .map_or("the defaults".into(), |p| p.display().to_string());
+        anyhow::anyhow!("{from}: [sac] {e}")
+    })?;
     Ok(cfg)
 }
 

@@ -160,8 +160,12 @@ pub fn train(
         }
         let text = std::fs::read_to_string(&config_path)
             .with_context(|| format!("reading {}", config_path.display()))?;
-        toml::from_str::<TrainConfig>(&text)
-            .with_context(|| format!("parsing {}", config_path.display()))?
+        let cfg = toml::from_str::<TrainConfig>(&text)
+            .with_context(|| format!("parsing {}", config_path.display()))?;
+        cfg.sac
+            .check()
+            .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", config_path.display()))?;
+        cfg
     } else {
         if ckpt.exists() || curve_path.exists() {
             bail!(

@@ -1,7 +1,7 @@
 //! The `getup` binary end to end: listing robots, clear errors, a tiny training run that resumes.
 
 mod common;
-use common::getup;
+use common::{getup, getup_command, scratch_run};
 
 #[test]
 fn robots_lists_a1_with_dof_mass_and_observation_size() {
@@ -79,14 +79,10 @@ fn unknown_robot_and_posture_give_clear_errors() {
 
 #[test]
 fn tiny_training_run_writes_its_evidence_and_resumes() {
-    let dir = std::env::temp_dir().join(format!("getup-cli-train-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    let d = dir.to_str().unwrap();
-    let cfg = dir.with_extension("toml");
     // A run small enough for a test: few envs, short episodes of samples, tiny networks. Not the
     // default robot, so that a resume must take the robot from the run, not from the defaults.
-    std::fs::write(
-        &cfg,
+    let (dir, cfg) = scratch_run(
+        "train",
         r#"robot = "spotmicro"
 init = "ksi"
 seed = 0
@@ -103,8 +99,8 @@ hidden = [32, 32]
 batch_size = 32
 replay_capacity = 5000
 "#,
-    )
-    .unwrap();
+    );
+    let d = dir.to_str().unwrap();
     let out = getup(&[
         "train",
         "--config",
@@ -165,11 +161,8 @@ replay_capacity = 5000
 
 #[test]
 fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
-    let dir = std::env::temp_dir().join(format!("getup-cli-exp-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    let cfg = dir.with_extension("toml");
-    std::fs::write(
-        &cfg,
+    let (dir, cfg) = scratch_run(
+        "exp",
         r#"robot = "a1"
 init = "ksi"
 seed = 0
@@ -185,8 +178,7 @@ hidden = [16, 16]
 batch_size = 16
 replay_capacity = 2000
 "#,
-    )
-    .unwrap();
+    );
     let args = [
         "experiment",
         "--robot",
@@ -324,24 +316,34 @@ replay_capacity = 1000
 fn a_training_config_names_only_what_it_changes_and_typos_are_named() {
     let dir = std::env::temp_dir().join(format!("getup-cli-cfg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("typo.toml");
-    std::fs::write(&cfg, "[sac]\nhiden = [64, 64]\n").unwrap();
     let out_dir = dir.join("run");
-    let out = getup(&[
-        "train",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--episodes",
-        "1",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    // Trains one episode with a config file holding `text`; returns the error printed.
+    let refused = |file: &str, text: &str| {
+        let cfg = dir.join(file);
+        std::fs::write(&cfg, text).unwrap();
+        let out = getup(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--episodes",
+            "1",
+        ]);
+        assert!(!out.status.success());
+        assert!(
+            !out_dir.join("curve.csv").exists(),
+            "nothing is trained on a bad config"
+        );
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = refused("typo.toml", "[sac]\nhiden = [64, 64]\n");
     assert!(err.contains("typo.toml") && err.contains("hiden"), "{err}");
+    // A value serde accepts but that cannot work is named with its file too.
+    let err = refused("bounds.toml", "[sac]\ninitial_log_std = 3.0\n");
     assert!(
-        !out_dir.join("curve.csv").exists(),
-        "nothing is trained on a bad config"
+        err.contains("bounds.toml") && err.contains("initial_log_std"),
+        "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -382,11 +384,8 @@ fn bench_reports_every_figure_for_each_robot() {
 
 #[test]
 fn a_signal_stops_training_after_the_episode_with_its_checkpoint() {
-    let dir = std::env::temp_dir().join(format!("getup-cli-signal-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    let cfg = dir.with_extension("toml");
-    std::fs::write(
-        &cfg,
+    let (dir, cfg) = scratch_run(
+        "signal",
         r#"robot = "a1"
 init = "ksi"
 seed = 0
@@ -401,13 +400,10 @@ hidden = [16, 16]
 batch_size = 16
 replay_capacity = 2000
 "#,
-    )
-    .unwrap();
+    );
     let d = dir.to_str().unwrap();
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_getup"))
-        .args(["train", "--config", cfg.to_str().unwrap(), "--out", d])
+    let child = getup_command(&["train", "--config", cfg.to_str().unwrap(), "--out", d])
         .args(["--episodes", "100000"])
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("getup runs");

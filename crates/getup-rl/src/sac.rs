@@ -63,6 +63,22 @@ pub struct SacConfig {
     pub initial_log_std: Option<f64>,
 }
 
+impl SacConfig {
+    /// Settings that cannot work, named by field.
+    pub fn check(&self) -> Result<(), String> {
+        let (lo, hi) = (self.log_std_min, self.log_std_max);
+        if !(lo < hi) {
+            return Err(format!("log_std_min {lo} must be below log_std_max {hi}"));
+        }
+        match self.initial_log_std {
+            Some(v) if !(lo < v && v < hi) => Err(format!(
+                "initial_log_std {v} must lie inside the log-std bounds ({lo}, {hi})"
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
 impl Default for SacConfig {
     fn default() -> Self {
         SacConfig {
@@ -275,6 +291,9 @@ pub struct Sac {
 
 impl Sac {
     pub fn new(cfg: SacConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Sac {
+        if let Err(e) = cfg.check() {
+            panic!("SacConfig: {e}");
+        }
         let inner = Device::flex();
         let device = inner.clone().autodiff();
         // Parameters are drawn from this run's own generator, so the seed alone fixes them.
@@ -286,10 +305,6 @@ impl Sac {
         let actor = match cfg.initial_log_std {
             Some(log_std) => {
                 let (lo, hi) = (cfg.log_std_min, cfg.log_std_max);
-                assert!(
-                    lo < log_std && log_std < hi,
-                    "initial_log_std {log_std} must lie inside the log-std bounds ({lo}, {hi})"
-                );
                 // Inverse of `bound_log_std`.
                 let raw = (2.0 * (log_std - lo) / (hi - lo) - 1.0).atanh() as f32;
                 let layout = MlpLayout::new(obs_dim, &cfg.hidden, 2 * act_dim);
