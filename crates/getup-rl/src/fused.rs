@@ -166,11 +166,13 @@ impl AdamW {
         }
     }
 
-    /// One step on the held parameters from their flat gradient.
-    pub fn step_flat(&mut self, lr: f64, grads: &[f32]) {
+    /// One step on the held parameters from their flat gradient; then, when given,
+    /// `follower <- (1 - tau) follower + tau params` in the same pass (exactly [`polyak`]'s
+    /// arithmetic).
+    pub fn step_flat(&mut self, lr: f64, grads: &[f32], follower: Option<(&mut [f32], f64)>) {
         let mut params = std::mem::take(&mut self.params);
         assert!(!params.is_empty(), "hold_params before step_flat");
-        self.apply(lr, &mut params, grads);
+        self.apply_followed(lr, &mut params, grads, follower);
         self.params = params;
     }
 
@@ -181,6 +183,16 @@ impl AdamW {
 
     /// The update itself, on flat slices.
     pub fn apply(&mut self, lr: f64, params: &mut [f32], grads: &[f32]) {
+        self.apply_followed(lr, params, grads, None)
+    }
+
+    fn apply_followed(
+        &mut self,
+        lr: f64,
+        params: &mut [f32],
+        grads: &[f32],
+        follower: Option<(&mut [f32], f64)>,
+    ) {
         assert_eq!(params.len(), grads.len());
         if self.moment_1.is_empty() {
             self.moment_1 = vec![0.0; params.len()];
@@ -206,7 +218,14 @@ impl AdamW {
             lr,
             eps: self.epsilon,
         };
-        adam_elementwise(step, params, grads, &mut self.moment_1, &mut self.moment_2);
+        let (m1, m2) = (&mut self.moment_1, &mut self.moment_2);
+        match follower {
+            Some((follower, tau)) => {
+                assert_eq!(follower.len(), params.len(), "follower of another module");
+                adam_elementwise_followed(step, params, grads, m1, m2, follower, tau as f32)
+            }
+            None => adam_elementwise(step, params, grads, m1, m2),
+        }
     }
 
     /// Writes the moments and step count (little-endian: time, length, first, second moments).
@@ -332,6 +351,14 @@ struct AdamStep {
     eps: f32,
 }
 
+#[inline(always)]
+fn adam_one(s: &AdamStep, p: &mut f32, g: f32, m: &mut f32, v: &mut f32) {
+    *m = s.b1 * *m + (1.0 - s.b1) * g;
+    *v = s.b2 * *v + (1.0 - s.b2) * g * g;
+    let delta = (*m * s.c1) / ((*v * s.c2).sqrt() + s.eps);
+    *p = *p * s.decay - s.lr * delta;
+}
+
 // Memory-bound more than compute-bound: AVX-512 took AdamW from 6.5 % to 4.6 % of an update.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
 fn adam_elementwise(
@@ -342,9 +369,26 @@ fn adam_elementwise(
     m2: &mut [f32],
 ) {
     for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(m1).zip(m2) {
-        *m = s.b1 * *m + (1.0 - s.b1) * g;
-        *v = s.b2 * *v + (1.0 - s.b2) * g * g;
-        let delta = (*m * s.c1) / ((*v * s.c2).sqrt() + s.eps);
-        *p = *p * s.decay - s.lr * delta;
+        adam_one(&s, p, g, m, v);
+    }
+}
+
+/// [`adam_elementwise`] with [`polyak`] of a follower onto the new parameters in the same pass:
+/// each parameter is read once for both (the separate Polyak pass was 3 % of an update).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
+fn adam_elementwise_followed(
+    s: AdamStep,
+    params: &mut [f32],
+    grads: &[f32],
+    m1: &mut [f32],
+    m2: &mut [f32],
+    follower: &mut [f32],
+    tau: f32,
+) {
+    let keep = 1.0 - tau;
+    let rows = params.iter_mut().zip(grads).zip(m1).zip(m2).zip(follower);
+    for ((((p, &g), m), v), t) in rows {
+        adam_one(&s, p, g, m, v);
+        *t = keep * *t + tau * *p;
     }
 }

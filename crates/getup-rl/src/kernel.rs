@@ -216,38 +216,73 @@ fn relu_mask(grad: &mut [f32], relu_out: &[f32]) {
     }
 }
 
-/// The tanh-Gaussian of [`crate::sac::tanh_gaussian_sample`] on one actor output row
-/// (mean then raw log-std): fills the action, returns log pi; `keep` receives (u, log-std,
-/// tanh(raw)) per dimension for the backward pass.
-pub fn squash_sample(
-    out_row: &[f32],
+/// Lanes of [`squash_batch`]'s vector arithmetic.
+const LANES: usize = 8;
+
+/// The tanh-Gaussian of [`crate::sac::tanh_gaussian_sample`] on every row of an actor's output
+/// (`rows` of mean then raw log-std, `a` each, with `a = action.len() / rows`): fills the actions
+/// and each row's log pi; `keep` receives (std, tanh(raw)) per entry for the backward pass.
+///
+/// Vectorised over the whole batch: the scalar library calls (exp, ln_1p, tanh per entry) were
+/// 5 % of an update.
+pub fn squash_batch(
+    out: &[f32],
     eps: &[f32],
     log_std_bounds: (f32, f32),
     action: &mut [f32],
-    mut keep: Option<(&mut [f32], &mut [f32], &mut [f32])>,
-) -> f32 {
-    let a = action.len();
+    logp: &mut [f32],
+    mut keep: Option<(&mut [f32], &mut [f32])>,
+) {
+    use wide::f32x8;
+    let rows = logp.len();
+    let len = action.len();
+    let a = len / rows;
+    assert!(out.len() == 2 * len && eps.len() == len && a * rows == len);
     let (lo, hi) = log_std_bounds;
-    let half_ln_2pi = 0.5 * (2.0 * std::f32::consts::PI).ln();
-    let mut logp = 0.0f32;
-    for j in 0..a {
-        let (mean, raw) = (out_row[j], out_row[a + j]);
+    let (half_span, lo) = (f32x8::splat(0.5 * (hi - lo)), f32x8::splat(lo));
+    let half_ln_2pi = f32x8::splat(0.5 * (2.0 * std::f32::consts::PI).ln());
+    let (one, two, ln_2) = (
+        f32x8::ONE,
+        f32x8::splat(2.0),
+        f32x8::splat(std::f32::consts::LN_2),
+    );
+    // Means and raw log-stds apart, each contiguous in entry order (k = a row + j).
+    let (mut means, mut raws) = (Vec::with_capacity(len), Vec::with_capacity(len));
+    for row in out.chunks_exact(2 * a) {
+        means.extend_from_slice(&row[..a]);
+        raws.extend_from_slice(&row[a..]);
+    }
+    let mut entry_logp = vec![0.0f32; len];
+    for at in (0..len).step_by(LANES) {
+        let m = LANES.min(len - at);
+        let lanes = |v: &[f32]| {
+            let mut x = [0.0f32; LANES];
+            x[..m].copy_from_slice(&v[at..at + m]);
+            f32x8::new(x)
+        };
+        let (mean, raw, e_k) = (lanes(&means), lanes(&raws), lanes(eps));
         let t = raw.tanh();
-        let ls = (t + 1.0) * (0.5 * (hi - lo)) + lo;
-        let u = mean + ls.exp() * eps[j];
-        let log_normal = -0.5 * eps[j] * eps[j] - ls - half_ln_2pi;
+        let ls = (t + one) * half_span + lo;
+        let std = ls.exp();
+        let u = mean + std * e_k;
+        let log_normal = f32x8::splat(-0.5) * e_k * e_k - ls - half_ln_2pi;
         // One exponential serves both tanh(u) and softplus(-2u): with e = exp(-2|u|),
         // tanh(|u|) = (1 - e) / (1 + e) and softplus(-2u) = max(-2u, 0) + ln(1 + e).
-        let e = (-2.0 * u.abs()).exp();
-        let softplus = (-2.0 * u).max(0.0) + e.ln_1p();
-        let log_det = 2.0 * (std::f32::consts::LN_2 - u - softplus);
-        logp += log_normal - log_det;
-        action[j] = ((1.0 - e) / (1.0 + e)).copysign(u);
-        if let Some((ku, kls, kt)) = keep.as_mut() {
-            (ku[j], kls[j], kt[j]) = (u, ls, t);
+        let e = (-two * u.abs()).exp();
+        let softplus = (-two * u).max(f32x8::ZERO) + e.ln_1p();
+        let log_det = two * (ln_2 - u - softplus);
+        let span = at..at + m;
+        action[span.clone()]
+            .copy_from_slice(&((one - e) / (one + e)).flip_signs(u).to_array()[..m]);
+        entry_logp[span.clone()].copy_from_slice(&(log_normal - log_det).to_array()[..m]);
+        if let Some((kstd, kt)) = keep.as_mut() {
+            kstd[span.clone()].copy_from_slice(&std.to_array()[..m]);
+            kt[span].copy_from_slice(&t.to_array()[..m]);
         }
     }
-    logp
+    for (l, row) in logp.iter_mut().zip(entry_logp.chunks_exact(a)) {
+        *l = row.iter().sum();
+    }
 }
 
 /// Sets the CPU to flush denormal floats to zero (inputs and results) until dropped, on x86-64.
@@ -294,6 +329,61 @@ impl Drop for FlushDenormals {
         // SAFETY: puts back the state `new` found.
         unsafe {
             std::arch::x86_64::_mm_setcsr(self.saved)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against the textbook formula in f64, on a batch whose size is no multiple of the lanes
+    /// and with actions far into the squash's tails.
+    #[test]
+    fn squash_batch_is_the_tanh_gaussian() {
+        let (rows, a, bounds) = (5, 3, (-5.0f32, 2.0f32));
+        let out: Vec<f32> = (0..rows * 2 * a)
+            .map(|i| ((i * 7 % 11) as f32 - 5.0) * 0.9)
+            .collect();
+        let eps: Vec<f32> = (0..rows * a)
+            .map(|i| ((i * 5 % 9) as f32 - 4.0) * 0.6)
+            .collect();
+        let (mut action, mut logp) = (vec![0.0; rows * a], vec![0.0; rows]);
+        let (mut std, mut t) = (vec![0.0; rows * a], vec![0.0; rows * a]);
+        squash_batch(
+            &out,
+            &eps,
+            bounds,
+            &mut action,
+            &mut logp,
+            Some((&mut std, &mut t)),
+        );
+        let (lo, hi) = (bounds.0 as f64, bounds.1 as f64);
+        for r in 0..rows {
+            let mut expected_logp = 0.0f64;
+            for j in 0..a {
+                let k = r * a + j;
+                let (mean, raw) = (out[r * 2 * a + j] as f64, out[r * 2 * a + a + j] as f64);
+                let ls = (raw.tanh() + 1.0) * 0.5 * (hi - lo) + lo;
+                let e = eps[k] as f64;
+                let u = mean + ls.exp() * e;
+                let log_normal = -0.5 * e * e - ls - 0.5 * (2.0 * std::f64::consts::PI).ln();
+                // log(1 - tanh^2 u) = log(4) - 2|u| - 2 log(1 + exp(-2|u|)), stable in the tails.
+                let log_det = 4f64.ln() - 2.0 * u.abs() - 2.0 * (-2.0 * u.abs()).exp().ln_1p();
+                expected_logp += log_normal - log_det;
+                assert!((action[k] as f64 - u.tanh()).abs() < 1e-6, "action {k}");
+                assert!(
+                    (std[k] as f64 - ls.exp()).abs() < 1e-6 * ls.exp(),
+                    "std {k}"
+                );
+                assert!((t[k] as f64 - raw.tanh()).abs() < 1e-6, "tanh {k}");
+            }
+            let err = (logp[r] as f64 - expected_logp).abs();
+            assert!(
+                err < 1e-4 * expected_logp.abs().max(1.0),
+                "row {r}: {} vs {expected_logp}",
+                logp[r]
+            );
         }
     }
 }

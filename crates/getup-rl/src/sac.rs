@@ -61,6 +61,10 @@ pub struct SacConfig {
     /// middle of the bounds, -1.5 (std 0.22), which throws a standing humanoid over (README,
     /// "The other robots"), and whose means are not zero.
     pub initial_log_std: Option<f64>,
+    /// Beyond the paper: the actor and the temperature stay as they are for this many first
+    /// updates while the critics learn, so that the actor's first steps follow a critic that has
+    /// seen the starting policy (with an untrained critic they move the means at random). 0: off.
+    pub actor_delay_updates: u64,
 }
 
 impl SacConfig {
@@ -99,6 +103,7 @@ impl Default for SacConfig {
             reward_scale: 0.1,
             policy_average: 0.0005,
             initial_log_std: None,
+            actor_delay_updates: 0,
         }
     }
 }
@@ -552,7 +557,7 @@ impl Sac {
             bound_log_std(raw, self.cfg.log_std_min, self.cfg.log_std_max),
             eps,
         );
-        let next_q = self.target.min_q(next_obs, next_a) - next_logp.mul_scalar(alpha);
+        let next_q = self.target.min_q(next_obs, next_a) - next_logp.clone().mul_scalar(alpha);
         let reward = self
             .tensor(&b.reward, n, 1, &inner)
             .mul_scalar(self.cfg.reward_scale);
@@ -569,6 +574,18 @@ impl Sac {
         self.critic = self
             .critic_opt
             .step(self.cfg.learning_rate, self.critic.clone(), &mut grads);
+        if !self.actor_learns() {
+            let mean_logp = next_logp.mean().into_scalar::<f32>() as f64;
+            self.finish_update(mean_logp, Followed::NotYet);
+            self.target = unflatten(self.target.clone(), &self.target_params);
+            return UpdateStats {
+                critic_loss: critic_loss_value,
+                alpha,
+                entropy: -mean_logp,
+                q_mean,
+                ..UpdateStats::default()
+            };
+        }
 
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         let (mean, raw) = self.actor.forward(obs.clone());
@@ -589,7 +606,7 @@ impl Sac {
             .actor_opt
             .step(self.cfg.learning_rate, self.actor.clone(), &mut grads);
         let mean_logp = logp.mean().into_scalar::<f32>() as f64;
-        self.finish_update(mean_logp);
+        self.finish_update(mean_logp, Followed::NotYet);
         self.target = unflatten(self.target.clone(), &self.target_params);
         UpdateStats {
             critic_loss: critic_loss_value,
@@ -600,6 +617,13 @@ impl Sac {
             q_mean,
         }
     }
+}
+
+/// Whether an update's optimiser steps moved the target critics and the averaged actor.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Followed {
+    NotYet,
+    InTheStep,
 }
 
 /// Buffers of the hand-written update, kept between updates so that none allocates.
@@ -613,8 +637,7 @@ struct Workspace {
     y: Vec<f32>,
     q_min: Vec<f32>,
     pi_a: Vec<f32>,
-    u: Vec<f32>,
-    log_std: Vec<f32>,
+    std: Vec<f32>,
     tanh_raw: Vec<f32>,
     grad_q1: Vec<f32>,
     grad_q2: Vec<f32>,
@@ -662,19 +685,29 @@ fn forward_twins(
 }
 
 impl Sac {
+    /// False during the first [`SacConfig::actor_delay_updates`] updates.
+    fn actor_learns(&self) -> bool {
+        self.updates >= self.cfg.actor_delay_updates
+    }
+
     /// Temperature, target critics, the averaged actor and the counter: the end of an update.
-    fn finish_update(&mut self, mean_logp: f64) {
+    /// The target critics and the averaged actor follow the new parameters here unless the
+    /// optimiser steps did so already.
+    fn finish_update(&mut self, mean_logp: f64, followed: Followed) {
         self.deployed = None;
+        let follow_here = followed == Followed::NotYet;
         if self.cfg.policy_average > 0.0 {
             let online = self.actor_opt.params();
             if self.averaged.is_empty() {
                 self.averaged = online.to_vec();
-            } else {
+            } else if follow_here {
                 polyak(&mut self.averaged, online, self.cfg.policy_average);
             }
         }
         // Temperature: minimise -log_alpha (log pi + target entropy); gradient is -(mean log pi + H).
-        if let Entropy::Auto { target_per_dim, .. } = self.cfg.entropy {
+        if let (Entropy::Auto { target_per_dim, .. }, true) =
+            (&self.cfg.entropy, self.actor_learns())
+        {
             let target_entropy = target_per_dim * self.act_dim as f64;
             let grad = -(mean_logp + target_entropy);
             self.log_alpha -= self.alpha_opt.step(self.cfg.learning_rate, grad);
@@ -682,11 +715,13 @@ impl Sac {
         if self.target_params.is_empty() {
             self.target_params = flatten(&self.target);
         }
-        polyak(
-            &mut self.target_params,
-            self.critic_opt.params(),
-            self.cfg.tau,
-        );
+        if follow_here {
+            polyak(
+                &mut self.target_params,
+                self.critic_opt.params(),
+                self.cfg.tau,
+            );
+        }
         self.updates += 1;
     }
 
@@ -719,15 +754,8 @@ impl Sac {
         });
         w.pi_a.resize(n * a, 0.0);
         w.logp.resize(n, 0.0);
-        for r in 0..n {
-            w.logp[r] = kernel::squash_sample(
-                &w.actor.output[r * 2 * a..(r + 1) * 2 * a],
-                &w.eps[r * a..(r + 1) * a],
-                bounds,
-                &mut w.pi_a[r * a..(r + 1) * a],
-                None,
-            );
-        }
+        let out = &w.actor.output;
+        kernel::squash_batch(out, &w.eps, bounds, &mut w.pi_a, &mut w.logp, None);
         let (q1, q2) = (&mut w.q1, &mut w.q2);
         forward_twins(cl, &self.target_params, q1, q2, &b.next_obs, &w.pi_a, d, a);
         let (scale, discount) = (self.cfg.reward_scale as f32, self.cfg.discount as f32);
@@ -767,31 +795,32 @@ impl Sac {
         for (p, tape, grad_q, grads) in twins {
             kernel::backward(cl, p, tape, grad_q, Some(grads), None, &mut w.scratch);
         }
+        let target = Some((&mut self.target_params[..], self.cfg.tau));
         self.critic_opt
-            .step_flat(self.cfg.learning_rate, &w.critic_grads);
+            .step_flat(self.cfg.learning_rate, &w.critic_grads, target);
+        if self.updates < self.cfg.actor_delay_updates {
+            let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
+            self.finish_update(mean_logp, Followed::InTheStep);
+            return UpdateStats {
+                critic_loss,
+                alpha: alpha as f64,
+                entropy: -mean_logp,
+                q_mean,
+                ..UpdateStats::default()
+            };
+        }
 
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         Self::noise_into(&mut self.rng, &mut w.eps, n * a);
         kernel::forward(al, self.actor_opt.params(), n, &mut w.actor, |x| {
             x.copy_from_slice(&b.obs)
         });
-        for v in [&mut w.u, &mut w.log_std, &mut w.tanh_raw] {
+        for v in [&mut w.std, &mut w.tanh_raw] {
             v.resize(n * a, 0.0);
         }
-        for r in 0..n {
-            let span = r * a..(r + 1) * a;
-            w.logp[r] = kernel::squash_sample(
-                &w.actor.output[r * 2 * a..(r + 1) * 2 * a],
-                &w.eps[span.clone()],
-                bounds,
-                &mut w.pi_a[span.clone()],
-                Some((
-                    &mut w.u[span.clone()],
-                    &mut w.log_std[span.clone()],
-                    &mut w.tanh_raw[span],
-                )),
-            );
-        }
+        let keep = Some((&mut w.std[..], &mut w.tanh_raw[..]));
+        let out = &w.actor.output;
+        kernel::squash_batch(out, &w.eps, bounds, &mut w.pi_a, &mut w.logp, keep);
         let params = self.critic_opt.params();
         forward_twins(cl, params, &mut w.q1, &mut w.q2, &b.obs, &w.pi_a, d, a);
         // d(-mean min Q)/dQ: -1/n into the smaller twin of each row.
@@ -826,7 +855,7 @@ impl Sac {
                 let grad_action = w.grad_in1[r * (d + a) + d + j] + w.grad_in2[r * (d + a) + d + j];
                 // d log pi / du = 2 tanh(u); d tanh(u) / du = 1 - tanh(u)^2.
                 let grad_u = alpha / nf * 2.0 * action + grad_action * (1.0 - action * action);
-                let grad_log_std = grad_u * w.log_std[k].exp() * w.eps[k] - alpha / nf;
+                let grad_log_std = grad_u * w.std[k] * w.eps[k] - alpha / nf;
                 let t = w.tanh_raw[k];
                 w.grad_out[r * 2 * a + j] = grad_u + lambda * 2.0 * diff / nf;
                 w.grad_out[r * 2 * a + a + j] = grad_log_std * 0.5 * (hi - lo) * (1.0 - t * t);
@@ -843,10 +872,13 @@ impl Sac {
             None,
             &mut w.scratch,
         );
+        let average = self.cfg.policy_average;
+        let averaged =
+            (average > 0.0 && !self.averaged.is_empty()).then(|| (&mut self.averaged[..], average));
         self.actor_opt
-            .step_flat(self.cfg.learning_rate, &w.actor_grads);
+            .step_flat(self.cfg.learning_rate, &w.actor_grads, averaged);
         let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
-        self.finish_update(mean_logp);
+        self.finish_update(mean_logp, Followed::InTheStep);
         UpdateStats {
             critic_loss,
             actor_loss: policy_term + self.cfg.smoothing * smoothing,

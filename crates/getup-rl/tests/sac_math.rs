@@ -360,3 +360,66 @@ fn initial_log_std_sets_the_starting_exploration() {
         assert_eq!(mean, 0.0, "starts at the action centre");
     }
 }
+
+#[test]
+fn actor_delay_holds_actor_and_temperature_while_the_critics_learn() {
+    use getup_rl::fused::flatten;
+    let cfg = SacConfig {
+        hidden: vec![16, 16],
+        learning_rate: 3e-3,
+        actor_delay_updates: 3,
+        ..Default::default()
+    };
+    let (d, a, n) = (4, 2, 32);
+    let b = batch(n, d, a);
+    for autodiff in [false, true] {
+        let mut sac = Sac::new(cfg.clone(), d, a, 5);
+        let (actor0, critic0, alpha0) =
+            (flatten(&sac.actor()), flatten(&sac.critic()), sac.alpha());
+        let step = |sac: &mut Sac| {
+            if autodiff {
+                sac.update_autodiff(&b)
+            } else {
+                sac.update(&b)
+            }
+        };
+        for _ in 0..3 {
+            let stats = step(&mut sac);
+            assert!(stats.critic_loss > 0.0);
+        }
+        assert_eq!(
+            flatten(&sac.actor()),
+            actor0,
+            "autodiff {autodiff}: actor held"
+        );
+        assert_eq!(sac.alpha(), alpha0, "autodiff {autodiff}: temperature held");
+        assert_ne!(
+            flatten(&sac.critic()),
+            critic0,
+            "autodiff {autodiff}: critics learn"
+        );
+        step(&mut sac);
+        assert_ne!(
+            flatten(&sac.actor()),
+            actor0,
+            "autodiff {autodiff}: the actor moves after"
+        );
+        assert_ne!(
+            sac.alpha(),
+            alpha0,
+            "autodiff {autodiff}: so does the temperature"
+        );
+    }
+    // Both paths agree through the delay and after it.
+    let (mut fast, mut reference) = (Sac::new(cfg.clone(), d, a, 9), Sac::new(cfg, d, a, 9));
+    for _ in 0..5 {
+        fast.update(&b);
+        reference.update_autodiff(&b);
+    }
+    for (x, y) in flatten(&fast.actor())
+        .iter()
+        .zip(flatten(&reference.actor()))
+    {
+        assert!((x - y).abs() <= 1e-4 * y.abs().max(1.0), "{x} vs {y}");
+    }
+}
