@@ -162,22 +162,31 @@ pub fn backward(
     scratch: &mut Vec<f32>,
 ) {
     let rows = tape.rows;
+    // The two gradient buffers trade places at each layer and only ever grow: resizing them
+    // to each layer's size zero-filled up to 128 KB per layer (the products overwrite them).
+    let grow = |v: &mut Vec<f32>, len: usize| {
+        if v.len() < len {
+            v.resize(len, 0.0);
+        }
+    };
     for (l, &(i, o, at)) in layout.layers().iter().enumerate().rev() {
         let x = &tape.inputs[l];
+        let dy = &grad_out[..rows * o];
         if let Some(g) = grads.as_deref_mut() {
             let (dw, db) = g[at..at + i * o + o].split_at_mut(i * o);
-            gemm(i, rows, o, x, true, grad_out, false, dw, false);
-            column_sums(db, grad_out);
+            gemm(i, rows, o, x, true, dy, false, dw, false);
+            column_sums(db, dy);
         }
         let w = &params[at..at + i * o];
         if l > 0 {
-            scratch.resize(rows * i, 0.0);
-            gemm(rows, o, i, grad_out, false, w, true, scratch, false);
-            relu_mask(scratch, x);
+            grow(scratch, rows * i);
+            let dx = &mut scratch[..rows * i];
+            gemm(rows, o, i, dy, false, w, true, dx, false);
+            relu_mask(dx, x);
             std::mem::swap(grad_out, scratch);
         } else if let Some(gi) = grad_in.take() {
             gi.resize(rows * i, 0.0);
-            gemm(rows, o, i, grad_out, false, w, true, gi, false);
+            gemm(rows, o, i, dy, false, w, true, gi, false);
         }
     }
 }
