@@ -116,25 +116,13 @@ fn independent_task_rate(
     steps as f64 / seconds
 }
 
-/// Updates per second; `autodiff`: through burn's autodiff instead of the hand-written update.
-fn update_rate(obs: usize, act: usize, batch: usize, seconds: f64, autodiff: bool) -> f64 {
-    let mut sac = Sac::new(
-        SacConfig {
-            batch_size: batch,
-            ..SacConfig::default()
-        },
-        obs,
-        act,
-        0,
-    );
-    let b = Batch::random(batch, obs, act, 2);
-    1.0 / floor::median_seconds(seconds, || {
-        if autodiff {
-            sac.update_autodiff(&b);
-        } else {
-            sac.update(&b);
-        }
-    })
+/// A learner for the update timings.
+fn bench_learner(obs: usize, act: usize, batch: usize) -> Sac {
+    let cfg = SacConfig {
+        batch_size: batch,
+        ..SacConfig::default()
+    };
+    Sac::new(cfg, obs, act, 0)
 }
 
 fn inference_latency_us(obs: usize, act: usize) -> f64 {
@@ -204,14 +192,31 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     let (d, a) = (getup_task::observation_size(&robot), robot.dof());
     let hidden = SacConfig::default().hidden;
     for batch in [128, 256] {
-        let rate = update_rate(d, a, batch, seconds, false);
-        let autodiff = update_rate(d, a, batch, seconds, true);
+        let b = Batch::random(batch, d, a, 2);
+        let (mut fast, mut reference) = (bench_learner(d, a, batch), bench_learner(d, a, batch));
         let gemms = floor::sac_update_gemms(d, a, &hidden, batch);
-        let floor_of = |k| floor::time_gemms(k, &gemms, seconds / 2.0);
-        let (mm, gm) = (
-            floor_of(floor::Kernel::MatrixMultiply),
-            floor_of(floor::Kernel::Gemm),
-        );
+        // Median seconds of the update, the autodiff update and both floors, measured in turn in
+        // slices of about 0.1 s (the host's speed wanders within seconds), so that the ratios
+        // compare like with like.
+        let slices = (seconds / 0.1).ceil().max(1.0) as usize;
+        let slice = seconds / slices as f64;
+        let mut times = [vec![], vec![], vec![], vec![]];
+        for _ in 0..slices {
+            times[0].push(floor::median_seconds(slice, || {
+                fast.update(&b);
+            }));
+            times[1].push(floor::median_seconds(slice, || {
+                reference.update_autodiff(&b);
+            }));
+            times[2].push(floor::time_gemms(
+                floor::Kernel::MatrixMultiply,
+                &gemms,
+                slice / 2.0,
+            ));
+            times[3].push(floor::time_gemms(floor::Kernel::Gemm, &gemms, slice / 2.0));
+        }
+        let [update, autodiff, mm, gm] = times.map(floor::median);
+        let (rate, autodiff) = (1.0 / update, 1.0 / autodiff);
         let best = mm.min(gm);
         println!(
             "SAC update ({d} obs, {a} act, {hidden:?}), batch {batch}: {rate:.1} updates/s ({:.2} ms each, median); \
