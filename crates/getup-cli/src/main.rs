@@ -477,8 +477,8 @@ fn main() -> Result<()> {
 
 fn robots() -> Result<()> {
     println!(
-        "{:<12} {:>4} {:>9} {:>5}  {}",
-        "robot", "DoF", "mass/kg", "obs", "description"
+        "{:<12} {:>4} {:>9} {:>5}  description",
+        "robot", "DoF", "mass/kg", "obs"
     );
     for name in list_robots() {
         let robot = load_robot(&name).with_context(|| format!("loading robot `{name}`"))?;

@@ -77,13 +77,13 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
     let robot_name = match (&args.policy, &args.robot) {
         (Some(p), r) => {
             let from_policy = info.as_ref().expect("policy read").robot.clone();
-            if let Some(r) = r {
-                if *r != from_policy {
-                    bail!(
-                        "{}: policy is for robot `{from_policy}`, not `{r}`",
-                        p.display()
-                    );
-                }
+            if let Some(r) = r
+                && *r != from_policy
+            {
+                bail!(
+                    "{}: policy is for robot `{from_policy}`, not `{r}`",
+                    p.display()
+                );
             }
             from_policy
         }

@@ -353,7 +353,7 @@ pub fn train(
 
 fn save_checkpoint<E: Env>(
     learner: &mut Learner<E>,
-    dir: &PathBuf,
+    dir: &Path,
     header: &serde_json::Value,
     episode: usize,
     wall: f64,

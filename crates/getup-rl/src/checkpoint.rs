@@ -124,16 +124,16 @@ impl Policy {
     /// environment's when given.
     pub fn load(dir: &Path, expect: Option<(usize, usize)>) -> Result<Policy, CheckpointError> {
         let meta = read_meta(dir)?;
-        if let Some((d, a)) = expect {
-            if (meta.obs_dim, meta.act_dim) != (d, a) {
-                return Err(CheckpointError::Mismatch {
-                    path: dir.to_path_buf(),
-                    message: format!(
-                        "policy has {} observations and {} actions, the environment {d} and {a}",
-                        meta.obs_dim, meta.act_dim
-                    ),
-                });
-            }
+        if let Some((d, a)) = expect
+            && (meta.obs_dim, meta.act_dim) != (d, a)
+        {
+            return Err(CheckpointError::Mismatch {
+                path: dir.to_path_buf(),
+                message: format!(
+                    "policy has {} observations and {} actions, the environment {d} and {a}",
+                    meta.obs_dim, meta.act_dim
+                ),
+            });
         }
         if meta.normalizer.dim() != meta.obs_dim {
             return Err(corrupt(

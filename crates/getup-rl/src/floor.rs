@@ -228,7 +228,7 @@ mod tests {
         let actor_dx_hidden = 2 * 2 * 4; // layer 2 only
         let expected = actor_fwd // on s'
             + 2 * critic_fwd // targets
-            + 2 * (critic_fwd + critic_dw + 2 * 1 * 4) // critic step: dX of layer 2 only
+            + 2 * (critic_fwd + critic_dw + 2 * 4) // critic step: dX of layer 2 only
             + actor_fwd
             + 2 * (critic_fwd + critic_dx)
             + actor_dw

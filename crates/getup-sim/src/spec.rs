@@ -253,13 +253,13 @@ impl RobotSpec {
                     format!("must be > 0, got {}", j.velocity_limit),
                 );
             }
-            if let Some([lo, hi]) = j.action_range {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return err(
-                        f("action_range"),
-                        format!("needs lower < upper, got [{lo}, {hi}]"),
-                    );
-                }
+            if let Some([lo, hi]) = j.action_range
+                && !(lo.is_finite() && hi.is_finite() && lo < hi)
+            {
+                return err(
+                    f("action_range"),
+                    format!("needs lower < upper, got [{lo}, {hi}]"),
+                );
             }
             if self.joints[..i].iter().any(|o| o.name == j.name) {
                 return err(f("name"), "joint listed twice".into());
@@ -291,13 +291,13 @@ impl RobotSpec {
                 );
             }
         }
-        if let Some(t) = self.reward.body_contact {
-            if !(t.weight.is_finite() && t.weight >= 0.0) {
-                return err(
-                    "reward.body_contact.weight".into(),
-                    format!("must be >= 0, got {}", t.weight),
-                );
-            }
+        if let Some(t) = self.reward.body_contact
+            && !(t.weight.is_finite() && t.weight >= 0.0)
+        {
+            return err(
+                "reward.body_contact.weight".into(),
+                format!("must be >= 0, got {}", t.weight),
+            );
         }
         if self.reward.total_weight() <= 0.0 {
             return err(
