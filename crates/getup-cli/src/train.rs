@@ -10,6 +10,7 @@ use getup_task::{FallRecovery, InitMode, TaskConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -236,6 +237,7 @@ pub fn train(
             .progress_chars("=> "),
     );
     bar.set_position(rows.len() as u64);
+    let bar_visible = std::io::stderr().is_terminal();
     let start = Instant::now();
     let elapsed = |s: &Instant| wall_offset + s.elapsed().as_secs_f64();
     // The best score so far, also across a resume: `best/` only ever gets better.
@@ -297,7 +299,7 @@ pub fn train(
             critic_loss: u.critic_loss,
             entropy: u.entropy,
         };
-        bar.set_message(format!(
+        let message = format!(
             "samples {} test {:.1}{}{} train {:.1} ({:.0}% ok) alpha {:.3}",
             row.transitions,
             row.test_return,
@@ -309,7 +311,13 @@ pub fn train(
             row.train_return,
             100.0 * row.train_success,
             row.alpha
-        ));
+        );
+        // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per checkpoint.
+        if !bar_visible && row.episode % cfg.checkpoint_every == 0 {
+            let minutes = row.wall_seconds / 60.0;
+            eprintln!("{minutes:.1} min, episode {}: {message}", row.episode);
+        }
+        bar.set_message(message);
         rows.push(row);
         bar.set_position(rows.len() as u64);
         write_curve(&curve_path, &rows)?;

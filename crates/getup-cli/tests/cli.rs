@@ -110,11 +110,12 @@ replay_capacity = 5000
         "--episodes",
         "2",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    // Not a terminal: a plain line per checkpoint (every episode here) instead of the bar.
+    for episode in ["episode 1: samples", "episode 2: samples"] {
+        assert!(log.contains(episode), "{log}");
+    }
     for f in [
         "config.toml",
         "curve.csv",
