@@ -75,27 +75,36 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
     (steps as f64 / wall, 1.0 - physics / (wall * threads as f64))
 }
 
-/// Task steps/s of `threads` threads that each step their own environment with no
-/// synchronisation at all: the most this machine gives for this workload (shared caches, memory
-/// bandwidth and clock limit it, not our code), against which the batched scaling is judged.
+/// Task steps/s of `threads` threads that each step their own `envs_per_thread` environments in
+/// turn with no synchronisation at all: the most this machine gives for this workload (shared
+/// caches, memory bandwidth and clock limit it, not our code), against which the batched scaling
+/// is judged. With as many environments in all as the batched run, it also carries their
+/// larger working set, so that what is left between the two is the cost of stepping in lockstep.
 fn independent_task_rate(
     robot: &std::sync::Arc<getup_sim::Robot>,
     threads: usize,
+    envs_per_thread: usize,
     seconds: f64,
 ) -> f64 {
     let steps: usize = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
             .map(|t| {
                 scope.spawn(move || {
-                    let mut env =
-                        FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
-                            .expect("robot checked");
-                    let mut obs = vec![0.0f32; env.obs_dim()];
-                    env.reset(t as u64, &mut obs);
+                    let mut envs: Vec<_> = (0..envs_per_thread)
+                        .map(|_| {
+                            FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
+                                .expect("robot checked")
+                        })
+                        .collect();
+                    let mut obs = vec![0.0f32; envs[0].obs_dim()];
+                    for (i, env) in envs.iter_mut().enumerate() {
+                        env.reset((t * envs_per_thread + i) as u64, &mut obs);
+                    }
                     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(t as u64);
-                    let mut action = vec![0.0f32; env.act_dim()];
+                    let mut action = vec![0.0f32; envs[0].act_dim()];
                     let (start, mut steps) = (Instant::now(), 0usize);
                     while start.elapsed().as_secs_f64() < seconds {
+                        let env = &mut envs[steps % envs_per_thread];
                         action
                             .iter_mut()
                             .for_each(|x| *x = rng.random_range(-1.0..1.0));
@@ -142,48 +151,55 @@ fn inference_latency_us(obs: usize, act: usize) -> f64 {
 pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("getup bench: {cores} cores, {seconds} s per measurement");
+    // As many environments per core as training's default (8 on 2 cores).
+    const ENVS_PER_CORE: usize = 4;
+    let batched = ENVS_PER_CORE * cores;
     println!(
-        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>9} {:>12} {:>9}",
+        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>9} {:>10} {:>12} {:>9}",
         "robot",
         "physics st/s",
         "task st/s 1",
-        &format!("task st/s {}", 4 * cores),
+        &format!("task st/s {batched}"),
         "scaling",
         "machine",
+        &format!("machine {batched}"),
         "non-physics",
         "vs bench"
     );
     for name in robots {
         let robot = load_robot(name)?;
         let physics = physics_rate(&robot, seconds);
-        // This machine's speed wanders with its neighbours' load: the four rates are measured
+        // This machine's speed wanders with its neighbours' load: the rates are measured
         // in turn, in short slices, and each reported as its median, so the ratios compare
         // like with like.
         let slices = 5;
         let slice = seconds / slices as f64;
-        let mut rates = [vec![], vec![], vec![], vec![], vec![]];
+        let mut rates = [vec![], vec![], vec![], vec![], vec![], vec![]];
         for _ in 0..slices {
             let (one, outside) = task_rate(&robot, 1, slice);
             rates[0].push(one);
             rates[1].push(outside);
-            rates[2].push(task_rate(&robot, 4 * cores, slice).0);
-            rates[3].push(independent_task_rate(&robot, 1, slice));
-            rates[4].push(independent_task_rate(&robot, cores, slice));
+            rates[2].push(task_rate(&robot, batched, slice).0);
+            rates[3].push(independent_task_rate(&robot, 1, 1, slice));
+            rates[4].push(independent_task_rate(&robot, cores, 1, slice));
+            rates[5].push(independent_task_rate(&robot, cores, ENVS_PER_CORE, slice));
         }
-        let [one, outside, all, alone, together] = rates.map(floor::median);
-        // machine: the same, for one unsynchronised environment per core (the ceiling).
-        let machine = together / alone;
+        let [one, outside, all, alone, together, together_8] = rates.map(floor::median);
+        // machine: the same, for one unsynchronised environment per core (the ceiling);
+        // machine 8: as many environments per core as the batched run steps.
+        let (machine, machine_8) = (together / alone, together_8 / alone);
         let ideal = physics / TaskConfig::default().substeps() as f64;
         // non-physics: share of a task step's time outside mj_step; vs bench: task steps/s against
         // the physics-only rate / 20 (different states and contacts, so only indicative).
         println!(
-            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>8.2}x {:>11.1}% {:>8.1}%",
+            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>8.2}x {:>9.2}x {:>11.1}% {:>8.1}%",
             name,
             physics,
             one,
             all,
             all / one,
             machine,
+            machine_8,
             100.0 * outside,
             100.0 * (1.0 - one / ideal),
         );
