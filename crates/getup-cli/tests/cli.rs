@@ -162,24 +162,7 @@ replay_capacity = 5000
 
 #[test]
 fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
-    let (dir, cfg) = scratch_run(
-        "exp",
-        r#"robot = "a1"
-init = "ksi"
-seed = 0
-samples_per_episode = 100
-checkpoint_every = 1
-[task]
-[learner]
-num_envs = 2
-warmup_steps = 100
-updates_per_step = 0.05
-[sac]
-hidden = [16, 16]
-batch_size = 16
-replay_capacity = 2000
-"#,
-    );
+    let (dir, cfg) = scratch_run("exp", &tiny_a1_config(1));
     let args = [
         "experiment",
         "--robot",
@@ -386,23 +369,7 @@ fn bench_reports_every_figure_for_each_robot() {
 
 #[test]
 fn a_signal_stops_training_after_the_episode_with_its_checkpoint() {
-    let (dir, cfg) = scratch_run(
-        "signal",
-        r#"robot = "a1"
-init = "ksi"
-seed = 0
-samples_per_episode = 100
-checkpoint_every = 1000
-[learner]
-num_envs = 2
-warmup_steps = 100
-updates_per_step = 0.05
-[sac]
-hidden = [16, 16]
-batch_size = 16
-replay_capacity = 2000
-"#,
-    );
+    let (dir, cfg) = scratch_run("signal", &tiny_a1_config(1000));
     let d = dir.to_str().unwrap();
     let child = getup_command(&["train", "--config", cfg.to_str().unwrap(), "--out", d])
         .args(["--episodes", "100000"])
@@ -442,4 +409,26 @@ replay_capacity = 2000
     assert_eq!(rows(), n + 1);
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
+}
+
+/// An A1 run small enough for a test (2 envs, 100-sample episodes, tiny networks), checkpointed
+/// every `checkpoint_every` episodes.
+fn tiny_a1_config(checkpoint_every: usize) -> String {
+    format!(
+        r#"robot = "a1"
+init = "ksi"
+seed = 0
+samples_per_episode = 100
+checkpoint_every = {checkpoint_every}
+[task]
+[learner]
+num_envs = 2
+warmup_steps = 100
+updates_per_step = 0.05
+[sac]
+hidden = [16, 16]
+batch_size = 16
+replay_capacity = 2000
+"#
+    )
 }
