@@ -43,6 +43,11 @@ pub struct TaskConfig {
     /// moves the joints by this much instead of by the whole half-range (see `JointActionMap`).
     /// None: linear on each side.
     pub action_center_slope: Option<f64>,
+    /// Beyond the paper: reward added on every policy step that meets the success test of IV.E
+    /// (a term `success_bonus` beside Table IV's). Table IV's RBF terms pay a crouch most of what
+    /// they pay a stand (Sigmaban: 0.85 per step squatting vs 0.99 standing); this widens the gap.
+    /// 0 (the paper): off.
+    pub success_bonus: f64,
 }
 
 impl Default for TaskConfig {
@@ -64,6 +69,7 @@ impl Default for TaskConfig {
             rsi_max_tries: 1000,
             action_center_posture: Some("standing".into()),
             action_center_slope: None,
+            success_bonus: 0.0,
         }
     }
 }
@@ -104,6 +110,12 @@ impl TaskConfig {
             && !(slope > 0.0)
         {
             return Err(format!("action_center_slope ({slope}) must be > 0"));
+        }
+        if !(self.success_bonus >= 0.0) {
+            return Err(format!(
+                "success_bonus ({}) must be >= 0",
+                self.success_bonus
+            ));
         }
         if self.episode_seconds <= 0.0 {
             return Err("episode_seconds must be > 0".into());

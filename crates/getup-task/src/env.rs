@@ -447,6 +447,12 @@ impl FallRecovery {
             self.reward_targets(),
             &self.reward_inputs(),
         );
+        let success = self.status().success;
+        if self.cfg.success_bonus > 0.0 {
+            let bonus = if success { self.cfg.success_bonus } else { 0.0 };
+            self.last_reward.terms.push(("success_bonus", bonus));
+            self.last_reward.total += bonus;
+        }
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
         }
@@ -455,7 +461,7 @@ impl FallRecovery {
             terminated: false,
             truncated: self.steps >= self.cfg.episode_steps(),
             unstable: false,
-            success: self.status().success,
+            success,
         }
     }
 

@@ -122,6 +122,37 @@ fn reward_is_near_max_standing_and_low_supine() {
 }
 
 #[test]
+fn success_bonus_is_paid_only_while_the_stand_succeeds() {
+    let mut obs = vec![0.0f32; 45];
+    let cfg = TaskConfig {
+        success_bonus: 0.5,
+        ..TaskConfig::default()
+    };
+    for (name, paid) in [("standing", 0.5), ("supine", 0.0)] {
+        let mut plain = env(InitMode::Posture(name.into()));
+        let mut bonus =
+            FallRecovery::new(a1(), cfg.clone(), InitMode::Posture(name.into())).unwrap();
+        plain.reset(0, &mut obs);
+        bonus.reset(0, &mut obs);
+        let (p, b) = (hold(&mut plain, 5, &mut obs), hold(&mut bonus, 5, &mut obs));
+        assert_eq!(b.success, name == "standing");
+        assert!(
+            (b.reward - p.reward - paid).abs() < 1e-6,
+            "{name}: {} vs {}",
+            b.reward,
+            p.reward
+        );
+        let term = bonus.last_reward().terms.last().unwrap();
+        assert_eq!(*term, ("success_bonus", paid as f64));
+    }
+    let bad = TaskConfig {
+        success_bonus: -1.0,
+        ..TaskConfig::default()
+    };
+    assert!(bad.check().unwrap_err().contains("success_bonus"));
+}
+
+#[test]
 fn success_at_standing_and_not_when_lying() {
     let mut obs = vec![0.0f32; 45];
     for name in [
