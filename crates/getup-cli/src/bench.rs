@@ -38,10 +38,24 @@ fn physics_rate(robot: &std::sync::Arc<getup_sim::Robot>, seconds: f64) -> f64 {
     per_second(steps, start)
 }
 
+/// How a batch of environments is stepped.
+#[derive(Clone, Copy)]
+enum Stepping {
+    /// All environments one step at a time ([`VecEnv::step`]): each step waits for the slowest.
+    Lockstep,
+    /// Each environment this many steps on its own ([`VecEnv::run_each`]), as training collects.
+    Rounds(usize),
+}
+
 /// Task policy steps/s (physics + filters + observation + reward) with `n_envs` environments, and
 /// the share of the wall-clock time spent outside MuJoCo's step (the task's own overhead, measured
 /// in the same run, so on the same states and contacts).
-fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f64) -> (f64, f64) {
+fn task_rate(
+    robot: &std::sync::Arc<getup_sim::Robot>,
+    n_envs: usize,
+    stepping: Stepping,
+    seconds: f64,
+) -> (f64, f64) {
     let envs: Vec<_> = (0..n_envs)
         .map(|_| {
             FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi)
@@ -51,6 +65,9 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
     let mut v = VecEnv::new(envs, 0);
     let (d, a) = (v.obs_dim(), v.act_dim());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut env_rngs: Vec<_> = (0..n_envs as u64)
+        .map(rand_chacha::ChaCha8Rng::seed_from_u64)
+        .collect();
     let mut next = vec![0.0f32; n_envs * d];
     let mut out = vec![Default::default(); n_envs];
     // The first resets' settling ran before the clock started: count only what follows.
@@ -63,11 +80,27 @@ fn task_rate(robot: &std::sync::Arc<getup_sim::Robot>, n_envs: usize, seconds: f
     let physics_before = physics_time(&v);
     let (start, mut steps) = (Instant::now(), 0usize);
     while start.elapsed().as_secs_f64() < seconds {
-        let actions: Vec<f32> = (0..n_envs * a)
-            .map(|_| rng.random_range(-1.0..1.0))
-            .collect();
-        v.step(&actions, &mut next, &mut out);
-        steps += n_envs;
+        match stepping {
+            Stepping::Lockstep => {
+                let actions: Vec<f32> = (0..n_envs * a)
+                    .map(|_| rng.random_range(-1.0..1.0))
+                    .collect();
+                v.step(&actions, &mut next, &mut out);
+                steps += n_envs;
+            }
+            Stepping::Rounds(round) => {
+                v.run_each(&mut env_rngs, |mut slot, rng| {
+                    let (mut action, mut next) = (vec![0.0f32; a], vec![0.0f32; d]);
+                    for _ in 0..round {
+                        action
+                            .iter_mut()
+                            .for_each(|x| *x = rng.random_range(-1.0..1.0));
+                        slot.step_into(&action, &mut next);
+                    }
+                });
+                steps += n_envs * round;
+            }
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     let physics = physics_time(&v) - physics_before;
@@ -154,13 +187,15 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     // As many environments per core as training's default (8 on 2 cores).
     const ENVS_PER_CORE: usize = 4;
     let batched = ENVS_PER_CORE * cores;
+    let round = getup_rl::LearnerConfig::default().round_steps;
     println!(
-        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>9} {:>10} {:>12} {:>9}",
+        "{:<12} {:>13} {:>12} {:>14} {:>9} {:>9} {:>9} {:>10} {:>12} {:>9}",
         "robot",
         "physics st/s",
         "task st/s 1",
         &format!("task st/s {batched}"),
         "scaling",
+        "lockstep",
         "machine",
         &format!("machine {batched}"),
         "non-physics",
@@ -174,30 +209,34 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
         // like with like.
         let slices = 5;
         let slice = seconds / slices as f64;
-        let mut rates = [vec![], vec![], vec![], vec![], vec![], vec![]];
+        let mut rates = [vec![], vec![], vec![], vec![], vec![], vec![], vec![]];
         for _ in 0..slices {
-            let (one, outside) = task_rate(&robot, 1, slice);
+            let (one, outside) = task_rate(&robot, 1, Stepping::Lockstep, slice);
             rates[0].push(one);
             rates[1].push(outside);
-            rates[2].push(task_rate(&robot, batched, slice).0);
-            rates[3].push(independent_task_rate(&robot, 1, 1, slice));
-            rates[4].push(independent_task_rate(&robot, cores, 1, slice));
-            rates[5].push(independent_task_rate(&robot, cores, ENVS_PER_CORE, slice));
+            rates[2].push(task_rate(&robot, batched, Stepping::Rounds(round), slice).0);
+            rates[3].push(task_rate(&robot, batched, Stepping::Lockstep, slice).0);
+            rates[4].push(independent_task_rate(&robot, 1, 1, slice));
+            rates[5].push(independent_task_rate(&robot, cores, 1, slice));
+            rates[6].push(independent_task_rate(&robot, cores, ENVS_PER_CORE, slice));
         }
-        let [one, outside, all, alone, together, together_8] = rates.map(floor::median);
+        let [one, outside, all, lockstep, alone, together, together_8] = rates.map(floor::median);
         // machine: the same, for one unsynchronised environment per core (the ceiling);
         // machine 8: as many environments per core as the batched run steps.
         let (machine, machine_8) = (together / alone, together_8 / alone);
         let ideal = physics / TaskConfig::default().substeps() as f64;
-        // non-physics: share of a task step's time outside mj_step; vs bench: task steps/s against
-        // the physics-only rate / 20 (different states and contacts, so only indicative).
+        // scaling: the batch in rounds of `round` steps per environment (as training collects);
+        // lockstep: the batch one step at a time. non-physics: share of a task step's time
+        // outside mj_step; vs bench: task steps/s against the physics-only rate / 20 (different
+        // states and contacts, so only indicative).
         println!(
-            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>8.2}x {:>9.2}x {:>11.1}% {:>8.1}%",
+            "{:<12} {:>13.0} {:>12.0} {:>14.0} {:>8.2}x {:>8.2}x {:>8.2}x {:>9.2}x {:>11.1}% {:>8.1}%",
             name,
             physics,
             one,
             all,
             all / one,
+            lockstep / one,
             machine,
             machine_8,
             100.0 * outside,

@@ -347,14 +347,14 @@ fn bench_reports_every_figure_for_each_robot() {
         .expect("a row for the robot")
         .split_whitespace()
         .collect();
-    // physics, task 1 env, task 8 envs, scaling, machine ceiling with 1 and with 4 envs per
-    // core, non-physics share, vs bench.
-    assert_eq!(row.len(), 9, "{row:?}");
+    // physics, task 1 env, task 8 envs, scaling in rounds and in lockstep, machine ceiling with
+    // 1 and with 4 envs per core, non-physics share, vs bench.
+    assert_eq!(row.len(), 10, "{row:?}");
     let number = |s: &str| -> f64 { s.trim_end_matches(['x', '%']).parse().expect(s) };
-    for col in &row[1..7] {
+    for col in &row[1..8] {
         assert!(number(col) > 0.0, "{row:?}");
     }
-    let non_physics = number(row[7]);
+    let non_physics = number(row[8]);
     assert!((0.0..100.0).contains(&non_physics), "{row:?}");
     for needle in [
         "batch 128:",

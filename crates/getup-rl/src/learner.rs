@@ -8,7 +8,7 @@ use crate::env::Env;
 use crate::normalizer::Normalizer;
 use crate::replay::{Batch, Replay};
 use crate::sac::{ActorSampler, Sac, SacConfig, UpdateStats};
-use crate::vec_env::{VecEnv, VecStep};
+use crate::vec_env::VecEnv;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -161,9 +161,16 @@ impl<E: Env> Learner<E> {
         let n = self.envs.len();
         while stats.transitions < transitions {
             let warm = (self.transitions as usize) < self.cfg.warmup_steps;
-            let uniform = warm && self.cfg.uniform_warmup;
-            let mut sampler = (!uniform).then(|| self.sac.sampler(self.rng.random()));
-            let mut random = ChaCha8Rng::seed_from_u64(self.rng.random());
+            let mut explorers: Vec<Explorer> = if warm && self.cfg.uniform_warmup {
+                (0..n)
+                    .map(|_| Explorer::Uniform(ChaCha8Rng::seed_from_u64(self.rng.random())))
+                    .collect()
+            } else {
+                let frozen = self.sac.sampler(0);
+                (0..n)
+                    .map(|_| Explorer::Actor(frozen.reseeded(self.rng.random())))
+                    .collect()
+            };
             let normalizer = self.normalizer.clone();
             let steps = self.cfg.round_steps;
             let owed = self.take_owed_updates();
@@ -188,17 +195,14 @@ impl<E: Env> Learner<E> {
             };
             let (round, last) = if self.cfg.overlap {
                 std::thread::scope(|scope| {
-                    let collector = scope
-                        .spawn(|| collect(envs, sampler.as_mut(), &normalizer, steps, &mut random));
+                    let collector =
+                        scope.spawn(|| collect(envs, &mut explorers, &normalizer, steps));
                     let last = learn();
                     (collector.join().expect("collector thread"), last)
                 })
             } else {
                 let last = learn();
-                (
-                    collect(envs, sampler.as_mut(), &normalizer, steps, &mut random),
-                    last,
-                )
+                (collect(envs, &mut explorers, &normalizer, steps), last)
             };
             if last.is_some() {
                 stats.last_update = last;
@@ -264,47 +268,61 @@ struct Transition {
     step: crate::env::Step,
 }
 
-/// Steps all environments `steps` times with the sampler (random actions when None).
+/// How one environment picks its actions during a round.
+enum Explorer {
+    /// The frozen actor, with this environment's own noise stream.
+    Actor(ActorSampler),
+    /// Uniform in [-1, 1] (the uniform warm-up).
+    Uniform(ChaCha8Rng),
+}
+
+/// Steps each environment `steps` times on its own, with its own explorer: no environment
+/// waits for another between steps (in lockstep, every step waits for the slowest one, which
+/// cost 10-35 % of the sampling rate on 2 cores). The transitions come back step-major, as
+/// lockstep stepping would give them, so that the replay's order and the episodes' books do not
+/// depend on which environment finished first.
 fn collect<E: Env>(
     envs: &mut VecEnv<E>,
-    mut sampler: Option<&mut ActorSampler>,
+    explorers: &mut [Explorer],
     normalizer: &Normalizer,
     steps: usize,
-    random: &mut ChaCha8Rng,
 ) -> Vec<Transition> {
-    let (n, d, a) = (envs.len(), envs.obs_dim(), envs.act_dim());
-    let mut next = vec![0.0f32; n * d];
-    let mut out = vec![VecStep::default(); n];
-    let mut reference = vec![0.0f32; n * a];
-    let mut round = Vec::with_capacity(steps * n);
-    for _ in 0..steps {
-        let obs = envs.observations().to_vec();
-        for (i, env) in envs.envs().iter().enumerate() {
-            if !env.action_reference(&mut reference[i * a..(i + 1) * a]) {
-                reference[i * a..(i + 1) * a]
-                    .iter_mut()
-                    .for_each(|r| *r = 0.0);
+    let (d, a) = (envs.obs_dim(), envs.act_dim());
+    let per_env = envs.run_each(explorers, |mut slot, explorer| {
+        let mut transitions = Vec::with_capacity(steps);
+        let mut x = vec![0.0f32; d];
+        for _ in 0..steps {
+            let obs = slot.observation().to_vec();
+            let mut reference = vec![0.0f32; a];
+            if !slot.env().action_reference(&mut reference) {
+                reference.fill(0.0);
             }
-        }
-        let actions: Vec<f32> = match sampler.as_deref_mut() {
-            None => (0..n * a).map(|_| random.random_range(-1.0..1.0)).collect(),
-            Some(s) => {
-                let mut x = obs.clone();
-                normalizer.apply(&mut x);
-                s.act(&x, n, false)
-            }
-        };
-        envs.step(&actions, &mut next, &mut out);
-        for i in 0..n {
-            let row = |v: &[f32], k: usize| v[i * k..(i + 1) * k].to_vec();
-            round.push(Transition {
-                env: i,
-                obs: row(&obs, d),
-                act: row(&actions, a),
-                next_obs: row(&next, d),
-                reference: row(&reference, a),
-                step: out[i].step,
+            let act = match explorer {
+                Explorer::Uniform(rng) => (0..a).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                Explorer::Actor(sampler) => {
+                    x.copy_from_slice(&obs);
+                    normalizer.apply(&mut x);
+                    sampler.act(&x, 1, false)
+                }
+            };
+            let mut next_obs = vec![0.0f32; d];
+            let step = slot.step_into(&act, &mut next_obs).step;
+            transitions.push(Transition {
+                env: slot.index,
+                obs,
+                act,
+                next_obs,
+                reference,
+                step,
             });
+        }
+        transitions
+    });
+    let mut columns: Vec<_> = per_env.into_iter().map(Vec::into_iter).collect();
+    let mut round = Vec::with_capacity(steps * columns.len());
+    for _ in 0..steps {
+        for column in &mut columns {
+            round.push(column.next().expect("every environment ran every step"));
         }
     }
     round

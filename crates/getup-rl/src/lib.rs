@@ -20,4 +20,4 @@ pub use learner::{CollectStats, Learner, LearnerConfig, evaluate, evaluate_many}
 pub use normalizer::Normalizer;
 pub use replay::{Batch, Replay};
 pub use sac::{Entropy, Sac, SacConfig, UpdateStats};
-pub use vec_env::VecEnv;
+pub use vec_env::{EnvSlot, VecEnv};

@@ -236,6 +236,15 @@ pub struct ActorSampler {
 }
 
 impl ActorSampler {
+    /// The same frozen actor with its own noise stream (one per environment, so that each
+    /// environment's actions do not depend on the order the environments ran in).
+    pub fn reseeded(&self, seed: u64) -> ActorSampler {
+        ActorSampler {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            ..self.clone()
+        }
+    }
+
     /// Actions for `rows` normalised observations: tanh(mean) when `deterministic`, else a sample.
     pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
         let x = Tensor::from_data(

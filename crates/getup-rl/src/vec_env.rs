@@ -81,52 +81,115 @@ impl<E: Env> VecEnv<E> {
     /// One rayon task per environment, reset included: work-stealing evens out environments
     /// whose steps cost more (more contacts, a settling reset), where fixed chunks wait for
     /// the slowest. Each environment's seeds are its own, so the result does not depend on
-    /// which thread ran it.
+    /// which thread ran it. Every call still waits for its slowest environment: to step many
+    /// times without that, see [`VecEnv::run_each`].
     pub fn step(&mut self, actions: &[f32], next_obs: &mut [f32], out: &mut [VecStep]) {
         use rayon::prelude::*;
-        let (d, a, stride) = (self.obs_dim, self.act_dim, self.seed_stride);
-        let step_one = |env: &mut E,
-                        act: &[f32],
-                        next: &mut [f32],
-                        obs: &mut [f32],
-                        o: &mut VecStep,
-                        seed: &mut u64| {
-            let s = env.step(act, next);
-            *o = VecStep {
-                step: s,
-                reset: s.done(),
-            };
-            if s.done() {
-                env.reset(*seed, obs);
-                *seed += stride;
-            } else {
-                obs.copy_from_slice(next);
-            }
+        let (a, d) = (self.act_dim, self.obs_dim);
+        let step_one = |((mut slot, act), (next, o)): (
+            (EnvSlot<'_, E>, &[f32]),
+            (&mut [f32], &mut VecStep),
+        )| {
+            *o = slot.step_into(act, next);
         };
-        if rayon::current_num_threads() == 1 || self.envs.len() == 1 {
+        let slots = self.slots();
+        if rayon::current_num_threads() == 1 || slots.len() == 1 {
             // Nothing to share: step here, without handing work to another thread.
-            let work = self
-                .envs
-                .iter_mut()
+            slots
+                .into_iter()
                 .zip(actions.chunks(a))
-                .zip(next_obs.chunks_mut(d))
-                .zip(self.obs.chunks_mut(d))
-                .zip(out.iter_mut())
-                .zip(self.next_seed.iter_mut());
-            for (((((env, act), next), obs), o), seed) in work {
-                step_one(env, act, next, obs, o, seed);
-            }
+                .zip(next_obs.chunks_mut(d).zip(out.iter_mut()))
+                .for_each(step_one);
         } else {
-            self.envs
-                .par_iter_mut()
+            slots
+                .into_par_iter()
                 .zip(actions.par_chunks(a))
-                .zip(next_obs.par_chunks_mut(d))
-                .zip(self.obs.par_chunks_mut(d))
-                .zip(out.par_iter_mut())
-                .zip(self.next_seed.par_iter_mut())
-                .for_each(|(((((env, act), next), obs), o), seed)| {
-                    step_one(env, act, next, obs, o, seed)
-                });
+                .zip(next_obs.par_chunks_mut(d).zip(out.par_iter_mut()))
+                .for_each(step_one);
+        }
+    }
+
+    /// Hands each environment, with its own state from `states` (one per environment), to `f`
+    /// in a rayon task of its own, and returns what each gave back, in environment order.
+    /// Inside, `f` may step its environment as often as it likes: environments do not wait for
+    /// each other between steps, only at the end (sampling in lockstep with [`VecEnv::step`]
+    /// waits for the slowest environment at every step). Results do not depend on the threads
+    /// as long as `f` draws its randomness from its own state.
+    pub fn run_each<S: Send, R: Send>(
+        &mut self,
+        states: &mut [S],
+        f: impl Fn(EnvSlot<'_, E>, &mut S) -> R + Sync,
+    ) -> Vec<R> {
+        use rayon::prelude::*;
+        assert_eq!(states.len(), self.envs.len(), "one state per environment");
+        let slots = self.slots();
+        if rayon::current_num_threads() == 1 || slots.len() == 1 {
+            slots
+                .into_iter()
+                .zip(states.iter_mut())
+                .map(|(slot, st)| f(slot, st))
+                .collect()
+        } else {
+            slots
+                .into_par_iter()
+                .zip(states.par_iter_mut())
+                .map(|(slot, st)| f(slot, st))
+                .collect()
+        }
+    }
+
+    fn slots(&mut self) -> Vec<EnvSlot<'_, E>> {
+        let (d, stride) = (self.obs_dim, self.seed_stride);
+        self.envs
+            .iter_mut()
+            .zip(self.obs.chunks_mut(d))
+            .zip(self.next_seed.iter_mut())
+            .enumerate()
+            .map(|(index, ((env, obs), next_seed))| EnvSlot {
+                index,
+                env,
+                obs,
+                next_seed,
+                seed_stride: stride,
+            })
+            .collect()
+    }
+}
+
+/// One environment of a [`VecEnv`], lent out with its current observation and its seeds.
+pub struct EnvSlot<'a, E: Env> {
+    /// The environment's place in the batch.
+    pub index: usize,
+    env: &'a mut E,
+    obs: &'a mut [f32],
+    next_seed: &'a mut u64,
+    seed_stride: u64,
+}
+
+impl<E: Env> EnvSlot<'_, E> {
+    pub fn env(&self) -> &E {
+        self.env
+    }
+
+    /// The observation the next action answers.
+    pub fn observation(&self) -> &[f32] {
+        self.obs
+    }
+
+    /// Steps with `action`, writes the observation the step produced to `next` and, when the
+    /// episode ended, resets into the environment's next seed (`observation()` then holds the
+    /// new episode's first observation), as [`VecEnv::step`] does.
+    pub fn step_into(&mut self, action: &[f32], next: &mut [f32]) -> VecStep {
+        let s = self.env.step(action, next);
+        if s.done() {
+            self.env.reset(*self.next_seed, self.obs);
+            *self.next_seed += self.seed_stride;
+        } else {
+            self.obs.copy_from_slice(next);
+        }
+        VecStep {
+            step: s,
+            reset: s.done(),
         }
     }
 }
@@ -193,6 +256,48 @@ mod tests {
         );
         assert_eq!(outcomes, want_steps);
         assert_eq!(obs, want_obs);
+    }
+
+    #[test]
+    fn environments_running_on_their_own_match_lockstep_steps() {
+        let (n, steps) = (5, 2 * PointMass::HORIZON + 7);
+        let (lockstep_obs, lockstep_steps) = run(n, steps);
+        let on = |threads: usize| {
+            let mut v = VecEnv::new((0..n).map(|_| PointMass::new()).collect(), 7);
+            let mut counts = vec![0usize; n];
+            let logs = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    v.run_each(&mut counts, |mut slot, count| {
+                        let mut log = vec![];
+                        let mut next = [0.0f32; 4];
+                        for _ in 0..steps {
+                            let o = slot.observation();
+                            let a = [-o[0] - o[2], 0.5 - o[1]];
+                            let s = slot.step_into(&a, &mut next);
+                            log.push((s.step, next.to_vec(), slot.observation().to_vec()));
+                            *count += 1;
+                        }
+                        log
+                    })
+                });
+            assert_eq!(counts, vec![steps; n]);
+            logs
+        };
+        for threads in [1, 3] {
+            let logs = on(threads);
+            for (k, outcomes) in lockstep_steps.chunks(n).enumerate() {
+                for i in 0..n {
+                    let (step, next, obs) = &logs[i][k];
+                    assert_eq!(*step, outcomes[i], "env {i}, step {k}");
+                    let at = |half: usize| (2 * k + half) * n * 4 + i * 4;
+                    assert_eq!(next[..], lockstep_obs[at(0)..at(0) + 4]);
+                    assert_eq!(obs[..], lockstep_obs[at(1)..at(1) + 4]);
+                }
+            }
+        }
     }
 
     #[test]

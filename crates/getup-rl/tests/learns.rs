@@ -87,3 +87,42 @@ fn overlapped_collection_gives_the_same_run_as_serial() {
     assert!(a.0 > 50, "updates happened: {}", a.0);
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_run_does_not_depend_on_the_number_of_threads() {
+    let run = |threads: usize, uniform_warmup: bool| {
+        let cfg = LearnerConfig {
+            num_envs: 3,
+            warmup_steps: 96,
+            uniform_warmup,
+            updates_per_step: 0.5,
+            seed: 9,
+            round_steps: 8,
+            overlap: true,
+        };
+        let sac = SacConfig {
+            hidden: vec![16],
+            batch_size: 16,
+            ..Default::default()
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let envs = (0..3).map(|_| PointMass::new()).collect();
+                let mut l = Learner::new(cfg, sac, envs);
+                let s = l.run(480);
+                (
+                    s.updates,
+                    s.episode_returns,
+                    l.sac.act(&[0.1, 0.2, 0.0, 0.0], 1, true),
+                )
+            })
+    };
+    for uniform in [false, true] {
+        let one = run(1, uniform);
+        assert!(one.1.len() >= 6, "episodes ended: {}", one.1.len());
+        assert_eq!(one, run(3, uniform), "uniform warm-up: {uniform}");
+    }
+}
