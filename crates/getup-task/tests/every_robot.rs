@@ -188,3 +188,37 @@ fn holding_standing_raises_the_large_quadrupeds_from_prone() {
         assert!(last.unwrap().success, "{name}: {:?}", e.status());
     }
 }
+
+/// Steps from the episode's start with PD targets moved linearly from posture `from` to posture
+/// `to` over `seconds`, then held; true when the last of 10 s succeeds.
+fn ramp_succeeds(robot: &Arc<Robot>, from: &str, to: &str, seconds: f64) -> bool {
+    let mut e = env(robot, from);
+    let mut obs = vec![0.0f32; e.obs_dim()];
+    e.reset(0, &mut obs);
+    let (a, b) = (posture_action(&e, from), posture_action(&e, to));
+    let ramp = ((seconds * e.config().policy_hz) as usize).max(1);
+    let mut last = None;
+    for t in 0..e.config().episode_steps() {
+        let f = (t as f32 / ramp as f32).min(1.0);
+        let act: Vec<f32> = a.iter().zip(&b).map(|(x, y)| x + f * (y - x)).collect();
+        last = Some(e.step(&act, &mut obs));
+    }
+    last.is_some_and(|s| s.success)
+}
+
+#[test]
+fn humanoids_rise_from_squatting_when_the_targets_move_slowly_and_fall_when_they_jump() {
+    // The top of the graph is within the robots' strength and balance: what a policy must
+    // learn is the timing (a jump of the targets throws both over backwards).
+    for name in ["sigmaban", "valkyrie"] {
+        let r = load(name);
+        assert!(
+            ramp_succeeds(&r, "squatting", "standing", 4.0),
+            "{name}: a 4-s ramp from squatting to standing does not stand"
+        );
+        assert!(
+            !ramp_succeeds(&r, "squatting", "standing", 0.0),
+            "{name}: jumping to the standing targets stands"
+        );
+    }
+}
