@@ -313,7 +313,7 @@ pub fn train(
             row.alpha
         );
         // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per checkpoint.
-        if !bar_visible && row.episode % cfg.checkpoint_every == 0 {
+        if !bar_visible && row.episode.is_multiple_of(cfg.checkpoint_every) {
             let minutes = row.wall_seconds / 60.0;
             eprintln!("{minutes:.1} min, episode {}: {message}", row.episode);
         }

@@ -69,6 +69,8 @@ pub struct SacConfig {
 
 impl SacConfig {
     /// Settings that cannot work, named by field.
+    // `!(x > 0.0)` on purpose: it rejects NaN too, where `x <= 0.0` would let it through.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn check(&self) -> Result<(), String> {
         let (lo, hi) = (self.log_std_min, self.log_std_max);
         if !(lo < hi) {

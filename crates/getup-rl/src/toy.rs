@@ -58,9 +58,9 @@ impl Env for PointMass {
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Step {
         let dt = 0.1;
-        for i in 0..2 {
-            self.v[i] = 0.9 * self.v[i] + dt * 2.0 * action[i].clamp(-1.0, 1.0) as f64;
-            self.p[i] += dt * self.v[i];
+        for ((v, p), a) in self.v.iter_mut().zip(&mut self.p).zip(action) {
+            *v = 0.9 * *v + dt * 2.0 * a.clamp(-1.0, 1.0) as f64;
+            *p += dt * *v;
         }
         self.t += 1;
         self.observe(obs);

@@ -84,29 +84,15 @@ impl<E: Env> VecEnv<E> {
     /// which thread ran it. Every call still waits for its slowest environment: to step many
     /// times without that, see [`VecEnv::run_each`].
     pub fn step(&mut self, actions: &[f32], next_obs: &mut [f32], out: &mut [VecStep]) {
-        use rayon::prelude::*;
         let (a, d) = (self.act_dim, self.obs_dim);
-        let step_one = |((mut slot, act), (next, o)): (
-            (EnvSlot<'_, E>, &[f32]),
-            (&mut [f32], &mut VecStep),
-        )| {
-            *o = slot.step_into(act, next);
-        };
-        let slots = self.slots();
-        if rayon::current_num_threads() == 1 || slots.len() == 1 {
-            // Nothing to share: step here, without handing work to another thread.
-            slots
-                .into_iter()
-                .zip(actions.chunks(a))
-                .zip(next_obs.chunks_mut(d).zip(out.iter_mut()))
-                .for_each(step_one);
-        } else {
-            slots
-                .into_par_iter()
-                .zip(actions.par_chunks(a))
-                .zip(next_obs.par_chunks_mut(d).zip(out.par_iter_mut()))
-                .for_each(step_one);
-        }
+        let mut jobs: Vec<_> = actions
+            .chunks(a)
+            .zip(next_obs.chunks_mut(d))
+            .zip(out.iter_mut())
+            .collect();
+        self.run_each(&mut jobs, |mut slot, ((act, next), o)| {
+            **o = slot.step_into(act, next);
+        });
     }
 
     /// Hands each environment, with its own state from `states` (one per environment), to `f`
@@ -124,6 +110,7 @@ impl<E: Env> VecEnv<E> {
         assert_eq!(states.len(), self.envs.len(), "one state per environment");
         let slots = self.slots();
         if rayon::current_num_threads() == 1 || slots.len() == 1 {
+            // Nothing to share: run here, without handing work to another thread.
             slots
                 .into_iter()
                 .zip(states.iter_mut())

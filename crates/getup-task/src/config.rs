@@ -89,6 +89,8 @@ impl TaskConfig {
         (self.episode_seconds * self.policy_hz).round() as usize
     }
 
+    // `!(x > 0.0)` on purpose: it rejects NaN too, where `x <= 0.0` would let it through.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn check(&self) -> Result<(), String> {
         let sub = self.pd_hz / self.policy_hz;
         if (sub - sub.round()).abs() > 1e-9 || sub < 1.0 {
