@@ -65,6 +65,11 @@ pub struct SacConfig {
     /// updates while the critics learn, so that the actor's first steps follow a critic that has
     /// seen the starting policy (with an untrained critic they move the means at random). 0: off.
     pub actor_delay_updates: u64,
+    /// Beyond the paper: the actor's own learning rate (Table II has one for all). Adam moves
+    /// every parameter by about the learning rate per step however small and noisy the critic's
+    /// action gradient is, so a slower actor leaves the critic time to learn what surrounds the
+    /// actions it takes (TD3's delayed policy updates make the same point). None: `learning_rate`.
+    pub actor_learning_rate: Option<f64>,
 }
 
 impl SacConfig {
@@ -76,12 +81,19 @@ impl SacConfig {
         if !(lo < hi) {
             return Err(format!("log_std_min {lo} must be below log_std_max {hi}"));
         }
-        match self.initial_log_std {
-            Some(v) if !(lo < v && v < hi) => Err(format!(
+        if let Some(v) = self.initial_log_std
+            && !(lo < v && v < hi)
+        {
+            return Err(format!(
                 "initial_log_std {v} must lie inside the log-std bounds ({lo}, {hi})"
-            )),
-            _ => Ok(()),
+            ));
         }
+        if let Some(lr) = self.actor_learning_rate
+            && !(lr > 0.0)
+        {
+            return Err(format!("actor_learning_rate {lr} must be > 0"));
+        }
+        Ok(())
     }
 }
 
@@ -106,11 +118,17 @@ impl Default for SacConfig {
             policy_average: 0.0005,
             initial_log_std: None,
             actor_delay_updates: 0,
+            actor_learning_rate: None,
         }
     }
 }
 
 impl SacConfig {
+    /// The learning rate of the actor's Adam steps.
+    pub fn actor_lr(&self) -> f64 {
+        self.actor_learning_rate.unwrap_or(self.learning_rate)
+    }
+
     /// The paper authors' earlier set-up: no entropy bonus, log-std bounded to [ln 0.2, ln 0.5].
     pub fn authors_fixed_entropy() -> SacConfig {
         SacConfig {
@@ -615,7 +633,7 @@ impl Sac {
         let mut grads = actor_loss.backward();
         self.actor = self
             .actor_opt
-            .step(self.cfg.learning_rate, self.actor.clone(), &mut grads);
+            .step(self.cfg.actor_lr(), self.actor.clone(), &mut grads);
         let mean_logp = logp.mean().into_scalar::<f32>() as f64;
         self.finish_update(mean_logp, Followed::NotYet);
         self.target = unflatten(self.target.clone(), &self.target_params);
@@ -887,7 +905,7 @@ impl Sac {
         let averaged =
             (average > 0.0 && !self.averaged.is_empty()).then(|| (&mut self.averaged[..], average));
         self.actor_opt
-            .step_flat(self.cfg.learning_rate, &w.actor_grads, averaged);
+            .step_flat(self.cfg.actor_lr(), &w.actor_grads, averaged);
         let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
         self.finish_update(mean_logp, Followed::InTheStep);
         UpdateStats {

@@ -423,3 +423,51 @@ fn actor_delay_holds_actor_and_temperature_while_the_critics_learn() {
         assert!((x - y).abs() <= 1e-4 * y.abs().max(1.0), "{x} vs {y}");
     }
 }
+
+#[test]
+fn actor_learning_rate_scales_the_actor_step_and_leaves_the_critics_alone() {
+    use getup_rl::fused::flatten;
+    let base = SacConfig {
+        hidden: vec![16, 16],
+        learning_rate: 3e-3,
+        ..Default::default()
+    };
+    let slow = SacConfig {
+        actor_learning_rate: Some(3e-4),
+        ..base.clone()
+    };
+    let (d, a, n) = (4, 2, 32);
+    let b = batch(n, d, a);
+    for autodiff in [false, true] {
+        let one_update = |cfg: &SacConfig| {
+            let mut sac = Sac::new(cfg.clone(), d, a, 5);
+            let before = flatten(&sac.actor());
+            if autodiff {
+                sac.update_autodiff(&b);
+            } else {
+                sac.update(&b);
+            }
+            let moved: Vec<f32> = flatten(&sac.actor())
+                .iter()
+                .zip(&before)
+                .map(|(x, y)| x - y)
+                .collect();
+            (moved, flatten(&sac.critic()))
+        };
+        let ((fast_moved, fast_critic), (slow_moved, slow_critic)) =
+            (one_update(&base), one_update(&slow));
+        assert_eq!(fast_critic, slow_critic, "autodiff {autodiff}");
+        let norm = |v: &[f32]| v.iter().map(|x| x * x).sum::<f32>().sqrt();
+        let ratio = norm(&slow_moved) / norm(&fast_moved);
+        // AdamW's step is linear in the learning rate.
+        assert!(
+            (ratio - 0.1).abs() < 1e-3,
+            "autodiff {autodiff}: ratio {ratio}"
+        );
+    }
+    let bad = SacConfig {
+        actor_learning_rate: Some(0.0),
+        ..base
+    };
+    assert!(bad.check().unwrap_err().contains("actor_learning_rate"));
+}
