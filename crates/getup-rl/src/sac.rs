@@ -182,10 +182,45 @@ pub fn tanh_gaussian_sample(
 /// The parts of [`Sac`] that are not tensors, for checkpoints.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SacState {
+    /// -inf for a fixed temperature of 0 (the paper authors' earlier set-up).
+    #[serde(with = "maybe_infinite")]
     log_alpha: f64,
     alpha_opt: ScalarAdam,
     rng: ChaCha8Rng,
     updates: u64,
+}
+
+/// An f64 that may be infinite, in JSON (which has no infinities: serde_json writes them as
+/// null, which then does not read back): infinities and NaN as the strings "inf", "-inf", "NaN".
+mod maybe_infinite {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_str(&x.to_string())
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Written {
+        Number(f64),
+        Text(String),
+        /// What checkpoints of a zero temperature held before: its log, -inf, written as null.
+        Null(()),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Written::deserialize(d)? {
+            Written::Number(x) => Ok(x),
+            Written::Text(t) => t
+                .parse()
+                .map_err(|_| D::Error::custom(format!("`{t}` is not a number"))),
+            Written::Null(()) => Ok(f64::NEG_INFINITY),
+        }
+    }
 }
 
 /// Adam on one scalar (the log-temperature).

@@ -121,3 +121,36 @@ fn mismatched_and_corrupt_checkpoints_are_refused() {
     ));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_zero_fixed_temperature_survives_a_resume() {
+    // Its log is -inf, which JSON cannot hold as a number.
+    let make = |seed| {
+        let cfg = LearnerConfig {
+            num_envs: 2,
+            warmup_steps: 64,
+            updates_per_step: 0.5,
+            seed,
+            ..Default::default()
+        };
+        let sac = SacConfig {
+            hidden: vec![8],
+            batch_size: 16,
+            replay_capacity: 1_000,
+            ..SacConfig::authors_fixed_entropy()
+        };
+        Learner::new(cfg, sac, vec![PointMass::new(), PointMass::new()])
+    };
+    let mut a = make(1);
+    a.run(200);
+    assert_eq!(a.sac.alpha(), 0.0);
+    let dir = tmp("zero-alpha");
+    a.save(&dir, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    let mut b = make(2);
+    b.resume(&dir).unwrap();
+    assert_eq!(b.sac.alpha(), 0.0);
+    let obs = [0.3f32, -0.2, 0.1, 0.0];
+    assert_eq!(a.sac.act(&obs, 1, true), b.sac.act(&obs, 1, true));
+    std::fs::remove_dir_all(&dir).ok();
+}
