@@ -298,3 +298,35 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     );
     Ok(())
 }
+
+/// Wall-clock from a fresh start to the first successful deterministic test rollout of A1 with
+/// KSI (seed 0, the defaults), as `getup train --robot a1 --until-stands --minutes <budget>`
+/// measures it, in a scratch folder that is removed afterwards.
+pub fn end_to_end(budget_minutes: f64) -> Result<()> {
+    let cfg = crate::default_train_config("a1", InitMode::Ksi, 0, false);
+    let out = std::env::temp_dir().join(format!("getup-bench-e2e-{}", std::process::id()));
+    std::fs::remove_dir_all(&out).ok();
+    let trained = crate::train::train(
+        cfg,
+        &out,
+        crate::train::Budget::Minutes(budget_minutes),
+        false,
+        true,
+    );
+    let rows = trained.and_then(|()| crate::train::read_curve(&out.join("curve.csv")));
+    std::fs::remove_dir_all(&out).ok();
+    let rows = rows?;
+    match rows.iter().find(|r| r.test_success) {
+        Some(r) => println!(
+            "end to end (A1, KSI, seed 0): first successful test rollout at episode {} after {:.1} min ({} samples)",
+            r.episode,
+            r.wall_seconds / 60.0,
+            r.transitions
+        ),
+        None => println!(
+            "end to end (A1, KSI, seed 0): no successful test rollout within {budget_minutes} min ({} episodes)",
+            rows.len()
+        ),
+    }
+    Ok(())
+}

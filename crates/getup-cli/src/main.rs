@@ -93,6 +93,10 @@ enum Command {
         /// Seconds per measurement.
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
+        /// Also the end-to-end figure: train A1 (KSI, seed 0, the defaults) until its first
+        /// successful test rollout, within this many minutes, and report the wall-clock.
+        #[arg(long, value_name = "MINUTES")]
+        end_to_end: Option<f64>,
     },
     /// Render every key posture of a robot, settled, side by side in one PNG.
     #[cfg(feature = "render")]
@@ -371,7 +375,14 @@ fn main() -> Result<()> {
             out,
             title,
         } => train::plot_runs(&curves, &labels, &x, &y, &out, &title),
-        Command::Bench { robots, seconds } => bench::bench(&robots, seconds),
+        Command::Bench {
+            robots,
+            seconds,
+            end_to_end,
+        } => {
+            bench::bench(&robots, seconds)?;
+            end_to_end.map_or(Ok(()), bench::end_to_end)
+        }
         #[cfg(feature = "viewer")]
         Command::View {
             policy,

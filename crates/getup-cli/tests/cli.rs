@@ -334,7 +334,16 @@ fn a_training_config_names_only_what_it_changes_and_typos_are_named() {
 
 #[test]
 fn bench_reports_every_figure_for_each_robot() {
-    let out = getup(&["bench", "--robots", "spotmicro", "--seconds", "0.3"]);
+    // A budget far too small to stand: the end-to-end line still comes, saying so.
+    let out = getup(&[
+        "bench",
+        "--robots",
+        "spotmicro",
+        "--seconds",
+        "0.3",
+        "--end-to-end",
+        "0.001",
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -362,6 +371,7 @@ fn bench_reports_every_figure_for_each_robot() {
         "that floor",
         "policy inference",
         "replay buffer",
+        "end to end (A1, KSI, seed 0): no successful test rollout within 0.001 min (1 episodes)",
     ] {
         assert!(text.contains(needle), "no '{needle}' in\n{text}");
     }
