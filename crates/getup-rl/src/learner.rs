@@ -227,45 +227,58 @@ impl<E: Env> Learner<E> {
         owed as usize
     }
 
-    /// Stores a round's transitions and books its episodes.
-    fn absorb(&mut self, round: Vec<Transition>, stats: &mut CollectStats) {
+    /// Stores a round's transitions step-major (as lockstep stepping would give them, so the
+    /// replay's order does not depend on which environment finished first) and books episodes.
+    fn absorb(&mut self, round: Vec<EnvRound>, stats: &mut CollectStats) {
         let ready = (self.transitions as usize) >= self.cfg.warmup_steps;
-        for t in round {
-            if t.step.unstable {
-                stats.unstable += 1;
-            } else {
-                self.replay.push(
-                    &t.obs,
-                    &t.act,
-                    t.step.reward,
-                    &t.next_obs,
-                    t.step.terminated,
-                    &t.reference,
-                );
-                self.normalizer.update(&t.next_obs);
-                self.running_return[t.env] += t.step.reward as f64;
-                if ready {
-                    self.update_credit += self.cfg.updates_per_step;
+        let steps = round.first().map_or(0, |r| r.steps.len());
+        for k in 0..steps {
+            for (env, r) in round.iter().enumerate() {
+                let step = r.steps[k];
+                if step.unstable {
+                    stats.unstable += 1;
+                } else {
+                    let next_obs = r.row(&r.next_obs, k);
+                    self.replay.push(
+                        r.row(&r.obs, k),
+                        r.row(&r.act, k),
+                        step.reward,
+                        next_obs,
+                        step.terminated,
+                        r.row(&r.reference, k),
+                    );
+                    self.normalizer.update(next_obs);
+                    self.running_return[env] += step.reward as f64;
+                    if ready {
+                        self.update_credit += self.cfg.updates_per_step;
+                    }
                 }
-            }
-            if t.step.done() {
-                stats.episodes_done += 1;
-                stats.episode_returns.push(self.running_return[t.env]);
-                stats.episode_successes.push(t.step.success);
-                self.running_return[t.env] = 0.0;
+                if step.done() {
+                    stats.episodes_done += 1;
+                    stats.episode_returns.push(self.running_return[env]);
+                    stats.episode_successes.push(step.success);
+                    self.running_return[env] = 0.0;
+                }
             }
         }
     }
 }
 
-/// One environment step as collected.
-struct Transition {
-    env: usize,
+/// One environment's steps of a round, each quantity in one flat buffer (steps x its size).
+struct EnvRound {
     obs: Vec<f32>,
     act: Vec<f32>,
     next_obs: Vec<f32>,
     reference: Vec<f32>,
-    step: crate::env::Step,
+    steps: Vec<crate::env::Step>,
+}
+
+impl EnvRound {
+    /// Step `k`'s row of `buffer`.
+    fn row<'a>(&self, buffer: &'a [f32], k: usize) -> &'a [f32] {
+        let width = buffer.len() / self.steps.len();
+        &buffer[k * width..(k + 1) * width]
+    }
 }
 
 /// How one environment picks its actions during a round.
@@ -278,54 +291,46 @@ enum Explorer {
 
 /// Steps each environment `steps` times on its own, with its own explorer: no environment
 /// waits for another between steps (in lockstep, every step waits for the slowest one, which
-/// cost 10-35 % of the sampling rate on 2 cores). The transitions come back step-major, as
-/// lockstep stepping would give them, so that the replay's order and the episodes' books do not
-/// depend on which environment finished first.
+/// cost 10-35 % of the sampling rate on 2 cores).
 fn collect<E: Env>(
     envs: &mut VecEnv<E>,
     explorers: &mut [Explorer],
     normalizer: &Normalizer,
     steps: usize,
-) -> Vec<Transition> {
+) -> Vec<EnvRound> {
     let (d, a) = (envs.obs_dim(), envs.act_dim());
-    let per_env = envs.run_each(explorers, |mut slot, explorer| {
-        let mut transitions = Vec::with_capacity(steps);
+    envs.run_each(explorers, |mut slot, explorer| {
+        let mut r = EnvRound {
+            obs: vec![0.0; steps * d],
+            act: vec![0.0; steps * a],
+            next_obs: vec![0.0; steps * d],
+            reference: vec![0.0; steps * a],
+            steps: Vec::with_capacity(steps),
+        };
         let mut x = vec![0.0f32; d];
-        for _ in 0..steps {
-            let obs = slot.observation().to_vec();
-            let mut reference = vec![0.0f32; a];
-            if !slot.env().action_reference(&mut reference) {
+        for k in 0..steps {
+            let obs = &mut r.obs[k * d..(k + 1) * d];
+            obs.copy_from_slice(slot.observation());
+            let reference = &mut r.reference[k * a..(k + 1) * a];
+            if !slot.env().action_reference(reference) {
                 reference.fill(0.0);
             }
-            let act = match explorer {
-                Explorer::Uniform(rng) => (0..a).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            let act = &mut r.act[k * a..(k + 1) * a];
+            match explorer {
+                Explorer::Uniform(rng) => act
+                    .iter_mut()
+                    .for_each(|v| *v = rng.random_range(-1.0..1.0)),
                 Explorer::Actor(sampler) => {
-                    x.copy_from_slice(&obs);
+                    x.copy_from_slice(obs);
                     normalizer.apply(&mut x);
-                    sampler.act(&x, 1, false)
+                    act.copy_from_slice(&sampler.act(&x, 1, false));
                 }
-            };
-            let mut next_obs = vec![0.0f32; d];
-            let step = slot.step_into(&act, &mut next_obs).step;
-            transitions.push(Transition {
-                env: slot.index,
-                obs,
-                act,
-                next_obs,
-                reference,
-                step,
-            });
+            }
+            let next = &mut r.next_obs[k * d..(k + 1) * d];
+            r.steps.push(slot.step_into(act, next).step);
         }
-        transitions
-    });
-    let mut columns: Vec<_> = per_env.into_iter().map(Vec::into_iter).collect();
-    let mut round = Vec::with_capacity(steps * columns.len());
-    for _ in 0..steps {
-        for column in &mut columns {
-            round.push(column.next().expect("every environment ran every step"));
-        }
-    }
-    round
+        r
+    })
 }
 
 /// Runs one episode with the deterministic mean action; returns (return, success at the end,

@@ -65,10 +65,10 @@ pub struct SacConfig {
     /// updates while the critics learn, so that the actor's first steps follow a critic that has
     /// seen the starting policy (with an untrained critic they move the means at random). 0: off.
     pub actor_delay_updates: u64,
-    /// Beyond the paper: the actor's own learning rate (Table II has one for all). Adam moves
-    /// every parameter by about the learning rate per step however small and noisy the critic's
-    /// action gradient is, so a slower actor leaves the critic time to learn what surrounds the
-    /// actions it takes (TD3's delayed policy updates make the same point). None: `learning_rate`.
+    /// Beyond the paper: the actor's own learning rate (Table II has one for all), to let the
+    /// critics learn ahead of the actor, as TD3's delayed policy updates do. On Sigmaban a tenth
+    /// of the rate still moved the standing action off by 0.1 in one episode (README, "The other
+    /// robots"). None: `learning_rate`.
     pub actor_learning_rate: Option<f64>,
 }
 
