@@ -1,7 +1,7 @@
 //! A robot = its spec + the compiled MuJoCo scene (model + ground) + the indices getup needs.
 
 use crate::error::{Result, SimError};
-use crate::spec::RobotSpec;
+use crate::spec::{BalanceJoint, RobotSpec};
 use crate::terrain::Terrain;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_editing::MjtBuiltin;
@@ -42,6 +42,8 @@ pub struct Robot {
     pub terrain: Option<Terrain>,
     /// Mass of the robot: the subtree of the base body (kg).
     pub total_mass: f64,
+    /// The balance reflex's joints (spec joint index, gains); empty when the spec has none.
+    pub balance_joints: Vec<(usize, BalanceJoint)>,
 }
 
 /// Name of the ground geom getup adds to every scene.
@@ -227,6 +229,16 @@ impl Robot {
             .name_to_id(MjtObjBase::mjOBJ_GEOM, FLOOR)
             .expect("scene adds the floor");
         let total_mass = model.body_subtreemass()[base_body];
+        // Names were checked against the spec's joints in `RobotSpec::validate`.
+        let balance_joints = spec
+            .balance
+            .iter()
+            .flat_map(|b| &b.joints)
+            .filter_map(|bj| {
+                let i = spec.joints.iter().position(|j| j.name == bj.name)?;
+                Some((i, bj.clone()))
+            })
+            .collect();
         Ok(Robot {
             spec,
             spec_path,
@@ -246,6 +258,7 @@ impl Robot {
             floor_geom,
             terrain: None,
             total_mass,
+            balance_joints,
         })
     }
 

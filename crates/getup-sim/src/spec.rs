@@ -22,6 +22,37 @@ pub struct RobotSpec {
     pub postures: Vec<KeyPosture>,
     #[serde(default)]
     pub initial_states: InitialStatesSpec,
+    /// Beyond the paper, off unless given: a balance reflex in the PD loop.
+    #[serde(default)]
+    pub balance: Option<BalanceSpec>,
+}
+
+/// A balance reflex in the PD loop (beyond the paper): while the feet are the only bodies on the
+/// ground, chosen joints' PD targets are moved in proportion to how far the centre of mass is
+/// ahead of / left of the feet's midpoint and how fast it moves, as an IMU-and-kinematics ankle
+/// strategy on a real robot would. The policy's targets are unchanged elsewhere.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BalanceSpec {
+    /// Largest change the reflex makes to any one target (rad).
+    pub max_correction: f64,
+    pub joints: Vec<BalanceJoint>,
+}
+
+/// One joint of the balance reflex; gains in rad per m (offset) and rad per m/s (its rate), with
+/// "forward" and "left" in the feet's heading frame.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BalanceJoint {
+    pub name: String,
+    #[serde(default)]
+    pub forward: f64,
+    #[serde(default)]
+    pub forward_rate: f64,
+    #[serde(default)]
+    pub left: f64,
+    #[serde(default)]
+    pub left_rate: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -374,6 +405,31 @@ impl RobotSpec {
                 "initial_states.test_posture".into(),
                 format!("no posture named `{}`", self.initial_states.test_posture),
             );
+        }
+        if let Some(b) = &self.balance {
+            if !(b.max_correction.is_finite() && b.max_correction >= 0.0) {
+                return err(
+                    "balance.max_correction".into(),
+                    format!("must be >= 0, got {}", b.max_correction),
+                );
+            }
+            for (i, j) in b.joints.iter().enumerate() {
+                if !self.joints.iter().any(|s| s.name == j.name) {
+                    return err(
+                        format!("balance.joints[{i}].name"),
+                        format!("`{}` is not one of the spec's joints", j.name),
+                    );
+                }
+                if ![j.forward, j.forward_rate, j.left, j.left_rate]
+                    .iter()
+                    .all(|g| g.is_finite())
+                {
+                    return err(
+                        format!("balance.joints[{i}]"),
+                        "gains must be finite".into(),
+                    );
+                }
+            }
         }
         for (i, name) in self.initial_states.ksi_a.iter().enumerate() {
             if self.posture(name).is_none() {

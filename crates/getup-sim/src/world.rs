@@ -22,6 +22,8 @@ pub struct World {
     /// Per-body flag: touches the ground, refreshed by `refresh_contacts`.
     ground_contact: Vec<bool>,
     bad_qacc_seen: i32,
+    /// PD targets after the balance reflex (scratch, spec joint order).
+    balanced: Vec<f64>,
     /// Wall-clock time spent inside MuJoCo's step, for `getup bench`'s task overhead.
     physics_time: std::time::Duration,
 }
@@ -39,6 +41,7 @@ impl World {
             torques: vec![0.0; dof],
             ground_contact: vec![false; nbody],
             bad_qacc_seen: 0,
+            balanced: vec![0.0; dof],
             physics_time: std::time::Duration::ZERO,
         };
         w.data.forward();
@@ -152,21 +155,95 @@ impl World {
 
     /// One physics step with PD torques toward `targets` (spec joint order):
     /// tau = Kp (q_target - q) - Kd qdot, clipped to the torque limit.
+    /// With a balance reflex in the spec, the targets are first moved by [`World::balance_corrections`].
     pub fn pd_step(&mut self, targets: &[f64]) -> StepHealth {
+        let mut balanced = std::mem::take(&mut self.balanced);
+        balanced.copy_from_slice(targets);
+        if !self.robot.balance_joints.is_empty() {
+            self.add_balance_corrections(&mut balanced);
+        }
         let r = &self.robot;
         let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
         for (i, (j, js)) in r.joints.iter().zip(&r.spec.joints).enumerate() {
-            let tau = js.kp * (targets[i] - qpos[j.qpos]) - js.kd * qvel[j.dof];
+            let tau = js.kp * (balanced[i] - qpos[j.qpos]) - js.kd * qvel[j.dof];
             self.torques[i] = tau.clamp(-js.torque_limit, js.torque_limit);
         }
         let applied = self.data.qfrc_applied_mut();
         for (j, &t) in r.joints.iter().zip(&self.torques) {
             applied[j.dof] = t;
         }
+        self.balanced = balanced;
         let t = std::time::Instant::now();
         self.data.step();
         self.physics_time += t.elapsed();
         self.health()
+    }
+
+    /// The centre of mass's offset from the feet's midpoint and its velocity, (forward, left)
+    /// in the feet's mean heading (m, m/s), from the last step's kinematics; None unless the feet
+    /// are the only bodies on the ground.
+    pub fn com_over_feet(&mut self) -> Option<([f64; 2], [f64; 2])> {
+        let r = &self.robot;
+        let body_of = r.model.geom_bodyid();
+        let mut on_feet = false;
+        for c in self.data.contact() {
+            if c.dist > 0.0 {
+                continue;
+            }
+            let other = match (body_of[c.geom1 as usize], body_of[c.geom2 as usize]) {
+                (0, 0) => continue,
+                (0, b) | (b, 0) => b as usize,
+                _ => continue,
+            };
+            if !r.feet.contains(&other) {
+                return None;
+            }
+            on_feet = true;
+        }
+        if !on_feet {
+            return None;
+        }
+        let (xpos, xmat) = (self.data.xpos(), self.data.xmat());
+        let n = r.feet.len() as f64;
+        let (mut mid, mut heading) = ([0.0; 2], [0.0; 2]);
+        for &f in &r.feet {
+            mid[0] += xpos[f][0] / n;
+            mid[1] += xpos[f][1] / n;
+            // The foot's x axis in the world (row-major body-to-world rotation).
+            heading[0] += xmat[f][0];
+            heading[1] += xmat[f][3];
+        }
+        let norm = heading[0].hypot(heading[1]);
+        if norm < 1e-9 {
+            return None;
+        }
+        let fwd = [heading[0] / norm, heading[1] / norm];
+        let com = self.data.subtree_com()[r.base_body];
+        self.data.subtree_vel();
+        let v = self.data.subtree_linvel()[r.base_body];
+        let d = [com[0] - mid[0], com[1] - mid[1]];
+        let frame = |x: [f64; 2]| [x[0] * fwd[0] + x[1] * fwd[1], x[1] * fwd[0] - x[0] * fwd[1]];
+        Some((frame(d), frame([v[0], v[1]])))
+    }
+
+    /// Adds the balance reflex's corrections (`[balance]` in the spec) to `targets`.
+    fn add_balance_corrections(&mut self, targets: &mut [f64]) {
+        let Some((offset, rate)) = self.com_over_feet() else {
+            return;
+        };
+        let limit = self
+            .robot
+            .spec
+            .balance
+            .as_ref()
+            .map_or(0.0, |b| b.max_correction);
+        for (i, g) in &self.robot.balance_joints {
+            let c = g.forward * offset[0]
+                + g.forward_rate * rate[0]
+                + g.left * offset[1]
+                + g.left_rate * rate[1];
+            targets[*i] += c.clamp(-limit, limit);
+        }
     }
 
     fn health(&mut self) -> StepHealth {

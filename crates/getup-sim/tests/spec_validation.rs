@@ -152,3 +152,15 @@ fn unknown_body_and_transition_are_refused() {
     assert_eq!(field, "postures[0].transitions (standing)");
     assert!(msg.contains("flying"));
 }
+
+#[test]
+fn balance_reflex_on_an_unknown_joint_names_the_field() {
+    let (_, field, msg) = field_error(load_modified(
+        |s| {
+            s + "\n[balance]\nmax_correction = 0.3\njoints = [{ name = \"FR_ankle\", forward = 1.0 }]\n"
+        },
+        |m| m,
+    ));
+    assert_eq!(field, "balance.joints[0].name");
+    assert!(msg.contains("FR_ankle"), "{msg}");
+}

@@ -165,3 +165,78 @@ fn rendered_standing_robot_differs_from_the_empty_scene() {
     let distinct: std::collections::BTreeSet<&[u8]> = with_robot.rgb.chunks(3).collect();
     assert!(distinct.len() > 20, "frame is not blank");
 }
+
+fn sigmaban() -> Arc<Robot> {
+    Arc::new(
+        Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/sigmaban")).unwrap(),
+    )
+}
+
+/// Sigmaban settled standing, pushed forward at the torso for 0.1 s, then left 3 s holding the
+/// standing targets: the base height at the end (m).
+fn height_after_a_push(robot: Arc<Robot>, force: f64) -> f64 {
+    let mut w = World::new(robot.clone(), 0.002);
+    let q = standing(&robot);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    w.lift_to_clearance(0.005);
+    for _ in 0..250 {
+        w.pd_step(&q);
+    }
+    w.set_base_force([force, 0.0, 0.0]);
+    for _ in 0..50 {
+        w.pd_step(&q);
+    }
+    w.set_base_force([0.0; 3]);
+    for _ in 0..1500 {
+        w.pd_step(&q);
+    }
+    w.base_position()[2]
+}
+
+#[test]
+fn the_balance_reflex_keeps_a_pushed_humanoid_standing() {
+    let with = sigmaban();
+    assert!(
+        !with.balance_joints.is_empty(),
+        "Sigmaban's spec has a reflex"
+    );
+    let mut without = Robot::load(&with.spec_path).unwrap();
+    without.balance_joints.clear();
+    let without = Arc::new(without);
+    let success = with.spec.base.success_height;
+    // Forward and backward pushes that topple it without the reflex (it takes 20 N and -10 N).
+    for force in [30.0, -20.0] {
+        let (h_with, h_without) = (
+            height_after_a_push(with.clone(), force),
+            height_after_a_push(without.clone(), force),
+        );
+        assert!(
+            h_with > success && h_without < success,
+            "after a {force} N push: {h_with:.3} m with the reflex, {h_without:.3} m without"
+        );
+    }
+}
+
+#[test]
+fn the_balance_reflex_acts_only_on_the_feet() {
+    let r = sigmaban();
+    let mut w = World::new(r.clone(), 0.002);
+    let q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    w.lift_to_clearance(0.005);
+    for _ in 0..100 {
+        w.pd_step(&q);
+    }
+    let (offset, _) = w.com_over_feet().expect("standing on its feet");
+    assert!(
+        offset[0].abs() < 0.05 && offset[1].abs() < 0.05,
+        "{offset:?}"
+    );
+    // Lying on its back: the torso touches the ground, so no reflex.
+    w.set_pose([0.0, 0.0, 1.0], quat_from_rpy(0.0, -1.5708, 0.0), &q);
+    w.lift_to_clearance(0.005);
+    for _ in 0..100 {
+        w.pd_step(&q);
+    }
+    assert!(w.com_over_feet().is_none());
+}
