@@ -24,6 +24,8 @@ pub struct World {
     bad_qacc_seen: i32,
     /// PD targets after the balance reflex (scratch, spec joint order).
     balanced: Vec<f64>,
+    /// The spec's balance reflex is applied (when it has one).
+    balance_on: bool,
     /// Wall-clock time spent inside MuJoCo's step, for `getup bench`'s task overhead.
     physics_time: std::time::Duration,
 }
@@ -42,6 +44,7 @@ impl World {
             ground_contact: vec![false; nbody],
             bad_qacc_seen: 0,
             balanced: vec![0.0; dof],
+            balance_on: true,
             physics_time: std::time::Duration::ZERO,
         };
         w.data.forward();
@@ -159,7 +162,7 @@ impl World {
     pub fn pd_step(&mut self, targets: &[f64]) -> StepHealth {
         let mut balanced = std::mem::take(&mut self.balanced);
         balanced.copy_from_slice(targets);
-        if !self.robot.balance_joints.is_empty() {
+        if self.balance_reflex() {
             self.add_balance_corrections(&mut balanced);
         }
         let r = &self.robot;
@@ -177,6 +180,16 @@ impl World {
         self.data.step();
         self.physics_time += t.elapsed();
         self.health()
+    }
+
+    /// Turns the spec's balance reflex off (or back on); it is on when the spec has one.
+    pub fn set_balance_reflex(&mut self, on: bool) {
+        self.balance_on = on;
+    }
+
+    /// Whether PD steps apply a balance reflex.
+    pub fn balance_reflex(&self) -> bool {
+        self.balance_on && !self.robot.balance_joints.is_empty()
     }
 
     /// The centre of mass's offset from the feet's midpoint and its velocity, (forward, left)

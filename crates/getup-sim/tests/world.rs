@@ -174,8 +174,10 @@ fn sigmaban() -> Arc<Robot> {
 
 /// Sigmaban settled standing, pushed forward at the torso for 0.1 s, then left 3 s holding the
 /// standing targets: the base height at the end (m).
-fn height_after_a_push(robot: Arc<Robot>, force: f64) -> f64 {
+fn height_after_a_push(robot: Arc<Robot>, force: f64, reflex: bool) -> f64 {
     let mut w = World::new(robot.clone(), 0.002);
+    w.set_balance_reflex(reflex);
+    assert_eq!(w.balance_reflex(), reflex);
     let q = standing(&robot);
     w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
     w.lift_to_clearance(0.005);
@@ -195,20 +197,14 @@ fn height_after_a_push(robot: Arc<Robot>, force: f64) -> f64 {
 
 #[test]
 fn the_balance_reflex_keeps_a_pushed_humanoid_standing() {
-    let with = sigmaban();
-    assert!(
-        !with.balance_joints.is_empty(),
-        "Sigmaban's spec has a reflex"
-    );
-    let mut without = Robot::load(&with.spec_path).unwrap();
-    without.balance_joints.clear();
-    let without = Arc::new(without);
-    let success = with.spec.base.success_height;
+    let r = sigmaban();
+    assert!(!r.balance_joints.is_empty(), "Sigmaban's spec has a reflex");
+    let success = r.spec.base.success_height;
     // Forward and backward pushes that topple it without the reflex (it takes 20 N and -10 N).
     for force in [30.0, -20.0] {
         let (h_with, h_without) = (
-            height_after_a_push(with.clone(), force),
-            height_after_a_push(without.clone(), force),
+            height_after_a_push(r.clone(), force, true),
+            height_after_a_push(r.clone(), force, false),
         );
         assert!(
             h_with > success && h_without < success,

@@ -48,6 +48,9 @@ pub struct TaskConfig {
     /// they pay a stand (Sigmaban: 0.85 per step squatting vs 0.99 standing); this widens the gap.
     /// 0 (the paper): off.
     pub success_bonus: f64,
+    /// Beyond the paper: use the robot spec's `[balance]` reflex if it has one (see
+    /// `getup_sim::spec::BalanceSpec`). Off replays runs made before the reflex existed.
+    pub balance_reflex: bool,
 }
 
 impl Default for TaskConfig {
@@ -70,6 +73,7 @@ impl Default for TaskConfig {
             action_center_posture: Some("standing".into()),
             action_center_slope: None,
             success_bonus: 0.0,
+            balance_reflex: true,
         }
     }
 }

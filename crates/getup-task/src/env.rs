@@ -164,7 +164,8 @@ impl FallRecovery {
                 center_slope: cfg.action_center_slope,
             })
             .collect();
-        let world = World::new(robot, cfg.timestep());
+        let mut world = World::new(robot, cfg.timestep());
+        world.set_balance_reflex(cfg.balance_reflex);
         Ok(FallRecovery {
             action_maps,
             push: None,

@@ -222,3 +222,21 @@ fn humanoids_rise_from_squatting_when_the_targets_move_slowly_and_fall_when_they
         );
     }
 }
+
+#[test]
+fn the_humanoids_balance_reflex_follows_the_task_config() {
+    for (name, has_reflex) in [("sigmaban", true), ("valkyrie", true), ("a1", false)] {
+        let robot = load(name);
+        let on = env(&robot, "standing");
+        assert_eq!(on.world().balance_reflex(), has_reflex, "{name}");
+        let cfg = TaskConfig {
+            balance_reflex: false,
+            ..TaskConfig::default()
+        };
+        let off = FallRecovery::new(robot, cfg, InitMode::Posture("standing".into())).unwrap();
+        assert!(!off.world().balance_reflex(), "{name}");
+    }
+    // A run's config written before the switch existed reads as on (the default).
+    let old: TaskConfig = toml::from_str("policy_hz = 25.0").unwrap();
+    assert!(old.balance_reflex);
+}
