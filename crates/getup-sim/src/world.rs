@@ -197,18 +197,9 @@ impl World {
     /// are the only bodies on the ground.
     pub fn com_over_feet(&mut self) -> Option<([f64; 2], [f64; 2])> {
         let r = &self.robot;
-        let body_of = r.model.geom_bodyid();
         let mut on_feet = false;
-        for c in self.data.contact() {
-            if c.dist > 0.0 {
-                continue;
-            }
-            let other = match (body_of[c.geom1 as usize], body_of[c.geom2 as usize]) {
-                (0, 0) => continue,
-                (0, b) | (b, 0) => b as usize,
-                _ => continue,
-            };
-            if !r.feet.contains(&other) {
+        for b in bodies_on_ground(&self.data, r) {
+            if !r.feet.contains(&b) {
                 return None;
             }
             on_feet = true;
@@ -278,19 +269,8 @@ impl World {
     /// Recomputes which bodies touch the ground from MuJoCo's contact list.
     pub fn refresh_contacts(&mut self) {
         self.ground_contact.iter_mut().for_each(|c| *c = false);
-        // Ground: the world body's geoms (the floor plane and any terrain).
-        let body_of = self.robot.model.geom_bodyid();
-        for c in self.data.contact() {
-            if c.dist > 0.0 {
-                continue;
-            }
-            let (b1, b2) = (body_of[c.geom1 as usize], body_of[c.geom2 as usize]);
-            let other = match (b1, b2) {
-                (0, 0) => continue,
-                (0, b) | (b, 0) => b,
-                _ => continue,
-            };
-            self.ground_contact[other as usize] = true;
+        for b in bodies_on_ground(&self.data, &self.robot) {
+            self.ground_contact[b] = true;
         }
     }
 
@@ -403,4 +383,23 @@ impl World {
         self.data
             .state(mujoco_rs::mujoco_c::mjtState::mjSTATE_INTEGRATION as u32)
     }
+}
+
+/// The robot bodies in touch with the ground in MuJoCo's current contact list (a body once per
+/// contact). Ground = the world body's geoms: the floor plane and any terrain.
+fn bodies_on_ground<'a>(
+    data: &'a MjData<Box<MjModel>>,
+    robot: &'a Robot,
+) -> impl Iterator<Item = usize> + 'a {
+    let body_of = robot.model.geom_bodyid();
+    data.contact().iter().filter_map(move |c| {
+        if c.dist > 0.0 {
+            return None;
+        }
+        match (body_of[c.geom1 as usize], body_of[c.geom2 as usize]) {
+            (0, 0) => None,
+            (0, b) | (b, 0) => Some(b as usize),
+            _ => None,
+        }
+    })
 }

@@ -229,7 +229,11 @@ fn the_balance_reflex_acts_only_on_the_feet() {
         "{offset:?}"
     );
     // Lying on its back: the torso touches the ground, so no reflex.
-    w.set_pose([0.0, 0.0, 1.0], quat_from_rpy(0.0, -1.5708, 0.0), &q);
+    w.set_pose(
+        [0.0, 0.0, 1.0],
+        quat_from_rpy(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
+        &q,
+    );
     w.lift_to_clearance(0.005);
     for _ in 0..100 {
         w.pd_step(&q);
