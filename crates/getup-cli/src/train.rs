@@ -65,6 +65,16 @@ pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
     serde_json::json!({ "robot": cfg.robot, "init": cfg.init.to_string(), "task": cfg.task })
 }
 
+/// Whether a checkpoint's header (from [`task_header`]) names this run's robot, initial states and
+/// task. The task is compared as settings, not as text, so a checkpoint written before a task
+/// setting existed still matches when this run leaves that setting at its default.
+pub fn same_task(saved: &serde_json::Value, cfg: &TrainConfig) -> bool {
+    let task = serde_json::from_value::<getup_task::TaskConfig>(saved["task"].clone());
+    saved["robot"] == cfg.robot.as_str()
+        && saved["init"] == cfg.init.to_string().as_str()
+        && task.is_ok_and(|t| t == cfg.task)
+}
+
 fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Result<FallRecovery> {
     FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()).map_err(anyhow::Error::msg)
 }
@@ -205,7 +215,7 @@ pub fn train(
     let mut wall_offset = 0.0;
     if resume {
         let (task, extra) = learner.resume(&ckpt).map_err(anyhow::Error::msg)?;
-        if task != header {
+        if !same_task(&task, &cfg) {
             bail!(
                 "{}: checkpoint was made for another robot or task: {task}",
                 ckpt.display()
@@ -455,4 +465,30 @@ pub fn plot_runs(
         _ => "transitions",
     };
     line_chart(out, title, x_label, y, &series)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_checkpoint_from_before_a_task_setting_existed_still_resumes() {
+        let cfg = crate::default_train_config("sigmaban", InitMode::Ksi, 0, false);
+        let mut old = task_header(&cfg);
+        // Written by a build that did not know `balance_reflex` yet.
+        old["task"]
+            .as_object_mut()
+            .unwrap()
+            .remove("balance_reflex");
+        assert!(same_task(&old, &cfg));
+        let mut other = cfg.clone();
+        other.task.balance_reflex = false;
+        assert!(!same_task(&old, &other), "the default was on");
+        other.task.balance_reflex = true;
+        other.task.success_bonus = 1.0;
+        assert!(!same_task(&old, &other));
+        let mut a1 = cfg.clone();
+        a1.robot = "a1".into();
+        assert!(!same_task(&old, &a1));
+    }
 }
