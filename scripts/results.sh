@@ -32,3 +32,9 @@ for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
   $getup render --policy "$p" --init posture:supine --seconds 8 --fps 10 --out "runs/$robot-supine.gif" \
     --strip "results/$robot/supine.png" --strip-frames 5 --width 320 --height 240
 done
+# Sigmaban with the balance reflex (its own folder beside the pre-reflex run).
+sr=results/sigmaban/reflex
+$getup eval --policy "$sr/policy" --runs 60 --json "$sr/eval-last-rsi-60.json" | tail -n 1
+$getup render --policy "$sr/policy" --init posture:squatting --seconds 3 --fps 10 --out runs/sigmaban-squatting.gif \
+  --strip "$sr/squatting.png" --strip-frames 5 --width 320 --height 240
+
