@@ -158,24 +158,26 @@ impl World {
 
     /// One physics step with PD torques toward `targets` (spec joint order):
     /// tau = Kp (q_target - q) - Kd qdot, clipped to the torque limit.
-    /// With a balance reflex in the spec, the targets are first moved by [`World::balance_corrections`].
+    /// With the balance reflex on, the targets are first moved by the spec's `[balance]` gains.
     pub fn pd_step(&mut self, targets: &[f64]) -> StepHealth {
-        let mut balanced = std::mem::take(&mut self.balanced);
-        balanced.copy_from_slice(targets);
-        if self.balance_reflex() {
+        let reflex = self.balance_reflex();
+        if reflex {
+            let mut balanced = std::mem::take(&mut self.balanced);
+            balanced.copy_from_slice(targets);
             self.add_balance_corrections(&mut balanced);
+            self.balanced = balanced;
         }
+        let targets = if reflex { &self.balanced[..] } else { targets };
         let r = &self.robot;
         let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
         for (i, (j, js)) in r.joints.iter().zip(&r.spec.joints).enumerate() {
-            let tau = js.kp * (balanced[i] - qpos[j.qpos]) - js.kd * qvel[j.dof];
+            let tau = js.kp * (targets[i] - qpos[j.qpos]) - js.kd * qvel[j.dof];
             self.torques[i] = tau.clamp(-js.torque_limit, js.torque_limit);
         }
         let applied = self.data.qfrc_applied_mut();
         for (j, &t) in r.joints.iter().zip(&self.torques) {
             applied[j.dof] = t;
         }
-        self.balanced = balanced;
         let t = std::time::Instant::now();
         self.data.step();
         self.physics_time += t.elapsed();
