@@ -78,7 +78,8 @@ enum Command {
         /// x axis: minutes, episodes or samples.
         #[arg(long, default_value = "minutes")]
         x: String,
-        /// y column: test_return, train_return, train_success or validation_success.
+        /// y column: test_return, train_return, train_success, validation_success or
+        /// posture_success.
         #[arg(long, default_value = "test_return")]
         y: String,
         #[arg(long)]
@@ -248,6 +249,7 @@ pub(crate) fn default_train_config(
         samples_per_episode: 5000,
         checkpoint_every: 5,
         validation_falls: 8,
+        validation_postures: false,
         task: TaskConfig::default(),
         learner: getup_rl::LearnerConfig::default(),
         sac: if fixed_entropy {

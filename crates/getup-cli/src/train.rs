@@ -31,6 +31,12 @@ pub struct TrainConfig {
     /// stood up from 46 of 60 falls, the run's last policy from 53.
     #[serde(default)]
     pub validation_falls: usize,
+    /// Also a deterministic rollout from every key posture of the robot's graph after every
+    /// episode (beyond the paper): how far up the graph the policy gets up from, which `best/`
+    /// ranks by next. For humanoids, which stand from no random fall for a long time, it is the
+    /// measure of progress that the falls are not.
+    #[serde(default)]
+    pub validation_postures: bool,
     pub task: TaskConfig,
     pub learner: LearnerConfig,
     pub sac: SacConfig,
@@ -56,6 +62,13 @@ pub struct CurveRow {
     /// Share of the validation falls that ended standing (empty in curves of older runs).
     #[serde(default)]
     pub validation_success: Option<f64>,
+    /// Share of the key postures whose rollout ended standing (`validation_postures`; empty
+    /// otherwise and in older curves).
+    #[serde(default)]
+    pub posture_success: Option<f64>,
+    /// Those postures' names, separated by spaces.
+    #[serde(default)]
+    pub stood_from: Option<String>,
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
@@ -102,9 +115,14 @@ fn stop_on_signals() {
     }
 }
 
-/// How `best/` ranks policies: validation falls stood up from, then the test return.
-fn score(row: &CurveRow) -> (f64, f64) {
-    (row.validation_success.unwrap_or(0.0), row.test_return)
+/// How `best/` ranks policies: validation falls stood up from, then key postures stood up from,
+/// then the test return.
+fn score(row: &CurveRow) -> (f64, f64, f64) {
+    (
+        row.validation_success.unwrap_or(0.0),
+        row.posture_success.unwrap_or(0.0),
+        row.test_return,
+    )
 }
 
 pub fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
@@ -195,8 +213,8 @@ pub fn train(
         .map(|_| make_env(&cfg, &robot))
         .collect::<Result<Vec<_>>>()?;
     let mut learner = Learner::new(cfg.learner.clone(), cfg.sac.clone(), envs);
-    // After each episode: the test rollout (environment 0) and the validation falls (the
-    // others, settled as `getup eval` settles them), all at once, one task each.
+    // After each episode: the test rollout (environment 0), the validation falls (settled as
+    // `getup eval` settles them) and the key postures, all at once, one task each.
     let mut eval_envs = vec![make_env(&cfg, &robot)?];
     for _ in 0..cfg.validation_falls {
         eval_envs.push(
@@ -208,6 +226,15 @@ pub fn train(
             .map_err(anyhow::Error::msg)?,
         );
     }
+    let postures: Vec<String> = if cfg.validation_postures {
+        robot.spec.postures.iter().map(|p| p.name.clone()).collect()
+    } else {
+        Vec::new()
+    };
+    for _ in &postures {
+        eval_envs.push(make_env(&cfg, &robot)?);
+    }
+    let falls = 1..1 + cfg.validation_falls;
     let test_posture = robot.spec.initial_states.test_posture.clone();
     let header = task_header(&cfg);
 
@@ -251,12 +278,12 @@ pub fn train(
     let start = Instant::now();
     let elapsed = |s: &Instant| wall_offset + s.elapsed().as_secs_f64();
     // The best score so far, also across a resume: `best/` only ever gets better.
-    let mut best = rows
-        .iter()
-        .map(score)
-        .fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |a, b| {
+    let mut best = rows.iter().map(score).fold(
+        (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
+        |a, b| {
             if b > a { b } else { a }
-        });
+        },
+    );
     stop_on_signals();
     loop {
         let done = match budget {
@@ -285,14 +312,25 @@ pub fn train(
                 0 => e
                     .reset_to_posture(&test_posture, o)
                     .expect("test posture exists"),
-                k => e.reset(VALIDATION_SEED_BASE + k as u64 - 1, o),
+                k if falls.contains(&k) => e.reset(VALIDATION_SEED_BASE + k as u64 - 1, o),
+                k => e
+                    .reset_to_posture(&postures[k - falls.end], o)
+                    .expect("key posture exists"),
             },
         );
         let (test_return, test_success, _) = results[0];
         let validation_success = (cfg.validation_falls > 0).then(|| {
-            let stood = results[1..].iter().filter(|r| r.1).count();
+            let stood = results[falls.clone()].iter().filter(|r| r.1).count();
             stood as f64 / cfg.validation_falls as f64
         });
+        let stood_from: Vec<&str> = postures
+            .iter()
+            .zip(&results[falls.end..])
+            .filter(|(_, r)| r.1)
+            .map(|(name, _)| name.as_str())
+            .collect();
+        let posture_success =
+            (!postures.is_empty()).then(|| stood_from.len() as f64 / postures.len() as f64);
         let n = stats.episode_returns.len().max(1) as f64;
         let u = stats.last_update.unwrap_or_default();
         let row = CurveRow {
@@ -305,18 +343,25 @@ pub fn train(
             test_return,
             test_success,
             validation_success,
+            posture_success,
+            stood_from: (!postures.is_empty()).then(|| stood_from.join(" ")),
             alpha: learner.sac.alpha(),
             critic_loss: u.critic_loss,
             entropy: u.entropy,
         };
         let message = format!(
-            "samples {} test {:.1}{}{} train {:.1} ({:.0}% ok) alpha {:.3}",
+            "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok) alpha {:.3}",
             row.transitions,
             row.test_return,
             if row.test_success { " STANDS" } else { "" },
             match row.validation_success {
                 Some(v) => format!(" falls {:.0}%", 100.0 * v),
                 None => String::new(),
+            },
+            if postures.is_empty() {
+                String::new()
+            } else {
+                format!(" postures {}/{}", stood_from.len(), postures.len())
             },
             row.train_return,
             100.0 * row.train_success,
@@ -422,8 +467,10 @@ pub fn plot_runs(
             "train_return" => Ok(Some(r.train_return)),
             "train_success" => Ok(Some(r.train_success)),
             "validation_success" => Ok(r.validation_success),
+            "posture_success" => Ok(r.posture_success),
             other => bail!(
-                "--y {other}: use test_return, train_return, train_success or validation_success"
+                "--y {other}: use test_return, train_return, train_success, validation_success \
+                 or posture_success"
             ),
         };
         let mut curve = Vec::new();
@@ -434,7 +481,7 @@ pub fn plot_runs(
         }
         if curve.is_empty() && !rows.is_empty() {
             bail!(
-                "{}: no {y} column (a run from before validation falls)",
+                "{}: no {y} column (a run without validation falls or postures)",
                 file.display()
             );
         }
@@ -470,6 +517,45 @@ pub fn plot_runs(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn row(validation: Option<f64>, postures: Option<f64>, test_return: f64) -> CurveRow {
+        CurveRow {
+            episode: 1,
+            transitions: 0,
+            updates: 0,
+            wall_seconds: 0.0,
+            train_return: 0.0,
+            train_success: 0.0,
+            test_return,
+            test_success: false,
+            validation_success: validation,
+            posture_success: postures,
+            stood_from: None,
+            alpha: 0.0,
+            critic_loss: 0.0,
+            entropy: 0.0,
+        }
+    }
+
+    #[test]
+    fn best_ranks_falls_then_key_postures_then_the_test_return() {
+        // A humanoid that stands from no fall: getting up from more key postures beats a
+        // higher test return (a steadier kneel from supine).
+        assert!(
+            score(&row(Some(0.0), Some(2.0 / 9.0), 130.0))
+                > score(&row(Some(0.0), Some(1.0 / 9.0), 190.0))
+        );
+        // Random falls still come first.
+        assert!(
+            score(&row(Some(0.125), Some(0.0), 100.0)) > score(&row(Some(0.0), Some(1.0), 300.0))
+        );
+        // Curves without the column rank as before.
+        assert!(score(&row(Some(0.0), None, 140.0)) > score(&row(Some(0.0), None, 130.0)));
+        // Old rows (no postures column) lose to a new row that stands from a posture.
+        assert!(
+            score(&row(Some(0.0), Some(1.0 / 9.0), 100.0)) > score(&row(Some(0.0), None, 197.0))
+        );
+    }
 
     #[test]
     fn a_checkpoint_from_before_a_task_setting_existed_still_resumes() {

@@ -88,6 +88,7 @@ init = "ksi"
 seed = 0
 samples_per_episode = 200
 checkpoint_every = 1
+validation_postures = true
 [task]
 [learner]
 num_envs = 2
@@ -155,6 +156,28 @@ replay_capacity = 5000
     for line in curve.lines().skip(1) {
         let v: f64 = line.split(',').nth(column).unwrap().parse().unwrap();
         assert!((0.0..=1.0).contains(&v), "{line}");
+    }
+    // And, with `validation_postures`, which key postures it stood up from: names of the robot's
+    // postures, as many as the share says, and never supine, which the barely trained policy
+    // cannot get up from.
+    let header: Vec<&str> = curve.lines().next().unwrap().split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (share, names) = (at("posture_success"), at("stood_from"));
+    let postures = [
+        "standing",
+        "sitting",
+        "prone",
+        "left_side",
+        "right_side",
+        "supine",
+    ];
+    for line in curve.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let stood: Vec<&str> = cells[names].split_whitespace().collect();
+        assert!(stood.iter().all(|p| postures.contains(p)), "{line}");
+        assert!(!stood.contains(&"supine"), "{line}");
+        let share: f64 = cells[share].parse().unwrap();
+        assert_eq!(share, stood.len() as f64 / postures.len() as f64, "{line}");
     }
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
