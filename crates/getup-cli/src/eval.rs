@@ -69,6 +69,24 @@ pub struct Conditions {
     pub push_impulse_per_kg: Option<f64>,
 }
 
+/// Successes and runs per start posture (a random fall counts as one start kind), in the order
+/// the starts first appear: with `--init ksi`, how far up the graph the policies get up from.
+pub fn by_start(results: &[RunResult]) -> Vec<(String, usize, usize)> {
+    let mut rows: Vec<(String, usize, usize)> = Vec::new();
+    for r in results {
+        let i = match rows.iter().position(|row| row.0 == r.start) {
+            Some(i) => i,
+            None => {
+                rows.push((r.start.clone(), 0, 0));
+                rows.len() - 1
+            }
+        };
+        rows[i].1 += r.success as usize;
+        rows[i].2 += 1;
+    }
+    rows
+}
+
 #[derive(Debug, Clone)]
 pub struct EvalSetup {
     pub init: InitMode,

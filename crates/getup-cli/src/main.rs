@@ -469,6 +469,14 @@ fn main() -> Result<()> {
                     .mean_first_success_s
                     .map_or("-".into(), |t| format!("{t:.2} s"))
             );
+            let starts = eval::by_start(&summary.results);
+            if starts.len() > 1 {
+                let cells: Vec<String> = starts
+                    .iter()
+                    .map(|(start, stood, runs)| format!("{start} {stood}/{runs}"))
+                    .collect();
+                println!("by start: {}", cells.join(", "));
+            }
             if let Some(path) = json {
                 std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
                     .with_context(|| format!("writing {}", path.display()))?;

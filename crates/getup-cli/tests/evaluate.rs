@@ -159,3 +159,30 @@ fn plot_draws_validation_success_and_names_curves_without_it() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn eval_from_key_postures_sums_up_each_start() {
+    let text = ok(&getup(&[
+        "eval", "--policy", POLICY, "--init", "ksi", "--runs", "8",
+    ]));
+    let by_start = text
+        .lines()
+        .find_map(|l| l.strip_prefix("by start: "))
+        .unwrap_or_else(|| panic!("no `by start` line:\n{text}"));
+    let mut runs = 0;
+    for cell in by_start.split(", ") {
+        let (start, count) = cell.rsplit_once(' ').unwrap();
+        let (stood, n) = count.split_once('/').unwrap();
+        let (stood, n): (usize, usize) = (stood.parse().unwrap(), n.parse().unwrap());
+        // The per-run lines of that start say the same.
+        let lines: Vec<&str> = text
+            .lines()
+            .filter(|l| l.split_whitespace().nth(3) == Some(start))
+            .collect();
+        assert_eq!(lines.len(), n, "{start}:\n{text}");
+        let stands = lines.iter().filter(|l| l.contains("STANDS")).count();
+        assert_eq!(stands, stood, "{start}:\n{text}");
+        runs += n;
+    }
+    assert_eq!(runs, 8, "{text}");
+}
