@@ -3,7 +3,7 @@
 //! hardware feasibility of joint torques, velocities and powers over several runs.
 
 use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
-use crate::plot::{contact_timeline, feasibility_chart, phase_chart};
+use crate::plot::{feasibility_chart, phase_chart, timeline};
 use anyhow::{Context, Result};
 use getup_rl::{Env, Policy};
 use getup_task::analysis::{
@@ -102,12 +102,13 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
     // The first run in pictures and as CSV.
     let first = &recordings[0];
     let phases = summaries[0].phases;
-    contact_timeline(
+    timeline(
         &out.join("contacts.png"),
         &format!(
             "{}: ground contact by body, run 0 ({})",
             spec.name, first.start
         ),
+        "time (s)",
         &body_names,
         &first.times,
         &first.contacts,

@@ -118,10 +118,12 @@ fn err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("{e}")
 }
 
-/// Contact status of each body segment over time (Fig. 6 A2 / 7 A2): a bar where it touches.
-pub fn contact_timeline(
+/// One row per name, a bar wherever its flag is on: contact status of each body segment over time
+/// (Fig. 6 A2 / 7 A2), or the key postures a policy stood up from over training episodes.
+pub fn timeline(
     path: &Path,
     title: &str,
+    x_desc: &str,
     bodies: &[String],
     times: &[f64],
     contact: &[Vec<bool>],
@@ -131,6 +133,13 @@ pub fn contact_timeline(
     let root = BitMapBackend::new(path, (900, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let t_end = times.last().copied().unwrap_or(1.0).max(1e-3);
+    let dt = if times.len() > 1 {
+        times[1] - times[0]
+    } else {
+        0.04
+    };
+    // Each bar ends at its time: the axis starts one step before the first.
+    let t_start = times.first().map_or(0.0, |t| t - dt).min(t_end - 1e-3);
     let n = bodies.len();
     // Four y units per body: its bar spans the middle two, its name sits at the centre tick.
     let rows = 4 * n as i32;
@@ -139,12 +148,17 @@ pub fn contact_timeline(
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(130)
-        .build_cartesian_2d(0.0..t_end, 0..rows)
+        .build_cartesian_2d(t_start..t_end, 0..rows)
         .map_err(err)?;
     let names: Vec<String> = bodies.to_vec();
     chart
         .configure_mesh()
-        .x_desc("time (s)")
+        .x_desc(x_desc)
+        // 1310, not 1310.0; 2.5 s, not 2.50.
+        .x_label_formatter(&|x| {
+            let text = format!("{x:.2}");
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
+        })
         .y_labels(rows as usize + 1)
         .y_label_formatter(&|&y| {
             if y % 4 == 2 {
@@ -158,11 +172,6 @@ pub fn contact_timeline(
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(err)?;
-    let dt = if times.len() > 1 {
-        times[1] - times[0]
-    } else {
-        0.04
-    };
     for b in 0..n {
         let row = 4 * (n - b - 1) as i32;
         let color = Palette99::pick(b).to_rgba();

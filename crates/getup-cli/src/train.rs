@@ -2,7 +2,7 @@
 //! training episode, a learning curve (CSV + PNG), and resumable atomic checkpoints.
 
 use crate::load_robot;
-use crate::plot::{Series, line_chart};
+use crate::plot::{Series, line_chart, timeline};
 use anyhow::{Context, Result, bail};
 use getup_rl::checkpoint::{save_policy, write_atomically};
 use getup_rl::{Env, Learner, LearnerConfig, SacConfig, evaluate_many};
@@ -170,6 +170,39 @@ pub fn plot_curve(path: &Path, robot: &str, rows: &[CurveRow]) -> Result<()> {
                 color: RGBColor(40, 90, 200),
             },
         ],
+    )
+}
+
+/// The key postures each episode's deterministic policy stood up from (`validation_postures`).
+pub fn plot_postures(
+    path: &Path,
+    robot: &str,
+    rows: &[CurveRow],
+    postures: &[String],
+) -> Result<()> {
+    let rows: Vec<&CurveRow> = rows.iter().filter(|r| r.stood_from.is_some()).collect();
+    let episodes: Vec<f64> = rows.iter().map(|r| r.episode as f64).collect();
+    let stood: Vec<Vec<bool>> = rows
+        .iter()
+        .map(|r| {
+            let names: Vec<&str> = r
+                .stood_from
+                .iter()
+                .flat_map(|s| s.split_whitespace())
+                .collect();
+            postures
+                .iter()
+                .map(|p| names.contains(&p.as_str()))
+                .collect()
+        })
+        .collect();
+    timeline(
+        path,
+        &format!("{robot}: key postures the deterministic policy stood up from"),
+        "training episode",
+        postures,
+        &episodes,
+        &stood,
     )
 }
 
@@ -377,6 +410,9 @@ pub fn train(
         bar.set_position(rows.len() as u64);
         write_curve(&curve_path, &rows)?;
         plot_curve(&out.join("curve.png"), &cfg.robot, &rows)?;
+        if !postures.is_empty() {
+            plot_postures(&out.join("postures.png"), &cfg.robot, &rows, &postures)?;
+        }
         let meta = learner.policy_meta(header.clone());
         write_atomically(&out.join("policy"), |d| save_policy(d, &learner.sac, &meta))
             .map_err(anyhow::Error::msg)?;
@@ -430,6 +466,33 @@ fn save_checkpoint<E: Env>(
         .map_err(anyhow::Error::msg)
 }
 
+/// `getup plot --y stood_from`: the key postures a run's policy stood up from, per episode; the
+/// run's folder gives the robot (its `config.toml`) and so the postures' names and order.
+fn plot_run_postures(curves: &[PathBuf], out: &Path) -> Result<()> {
+    let [run] = curves else {
+        bail!("--y stood_from draws one run: give one run folder");
+    };
+    let config_path = run.join("config.toml");
+    let text = std::fs::read_to_string(&config_path).with_context(|| {
+        format!(
+            "reading {} (--y stood_from needs a run folder)",
+            config_path.display()
+        )
+    })?;
+    let cfg = toml::from_str::<TrainConfig>(&text)
+        .with_context(|| format!("parsing {}", config_path.display()))?;
+    let rows = read_curve(&run.join("curve.csv"))?;
+    if rows.iter().all(|r| r.stood_from.is_none()) {
+        bail!(
+            "{}: no stood_from column (a run without validation_postures)",
+            run.display()
+        );
+    }
+    let robot = load_robot(&cfg.robot)?;
+    let postures: Vec<String> = robot.spec.postures.iter().map(|p| p.name.clone()).collect();
+    plot_postures(out, &cfg.robot, &rows, &postures)
+}
+
 /// Several runs' curves in one chart (`getup plot`).
 pub fn plot_runs(
     curves: &[PathBuf],
@@ -439,6 +502,9 @@ pub fn plot_runs(
     out: &Path,
     title: &str,
 ) -> Result<()> {
+    if y == "stood_from" {
+        return plot_run_postures(curves, out);
+    }
     const COLORS: [RGBColor; 6] = [
         RGBColor(200, 40, 40),
         RGBColor(40, 90, 200),
@@ -469,8 +535,8 @@ pub fn plot_runs(
             "validation_success" => Ok(r.validation_success),
             "posture_success" => Ok(r.posture_success),
             other => bail!(
-                "--y {other}: use test_return, train_return, train_success, validation_success \
-                 or posture_success"
+                "--y {other}: use test_return, train_return, train_success, validation_success, \
+                 posture_success or stood_from"
             ),
         };
         let mut curve = Vec::new();

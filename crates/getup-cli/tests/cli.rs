@@ -179,6 +179,35 @@ replay_capacity = 5000
         let share: f64 = cells[share].parse().unwrap();
         assert_eq!(share, stood.len() as f64 / postures.len() as f64, "{line}");
     }
+    // Drawn as one bar per posture and episode, by `train` and by `plot --y stood_from`.
+    assert!(dir.join("postures.png").is_file());
+    let png = dir.join("stood.png");
+    let plot = getup(&[
+        "plot",
+        "--curves",
+        d,
+        "--y",
+        "stood_from",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        plot.status.success(),
+        "{}",
+        String::from_utf8_lossy(&plot.stderr)
+    );
+    assert!(png.is_file());
+    let two = getup(&[
+        "plot",
+        "--curves",
+        d,
+        d,
+        "--y",
+        "stood_from",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(!two.status.success() && String::from_utf8_lossy(&two.stderr).contains("one run"));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
 }
