@@ -1,7 +1,7 @@
 //! The `getup` binary end to end: listing robots, clear errors, a tiny training run that resumes.
 
 mod common;
-use common::{getup, getup_command, scratch_run};
+use common::{getup, getup_command, getup_ok, scratch_run};
 
 #[test]
 fn robots_lists_a1_with_dof_mass_and_observation_size() {
@@ -182,7 +182,7 @@ replay_capacity = 5000
     // Drawn as one bar per posture and episode, by `train` and by `plot --y stood_from`.
     assert!(dir.join("postures.png").is_file());
     let png = dir.join("stood.png");
-    let plot = getup(&[
+    getup_ok(&[
         "plot",
         "--curves",
         d,
@@ -191,11 +191,6 @@ replay_capacity = 5000
         "--out",
         png.to_str().unwrap(),
     ]);
-    assert!(
-        plot.status.success(),
-        "{}",
-        String::from_utf8_lossy(&plot.stderr)
-    );
     assert!(png.is_file());
     let two = getup(&[
         "plot",
@@ -319,7 +314,7 @@ replay_capacity = 1000
     assert!(curve.lines().nth(1).unwrap().contains(",true,"), "{curve}");
     // A run's folder stands for its best policy.
     let json = dir.join("eval.json");
-    let eval = getup(&[
+    getup_ok(&[
         "eval",
         "--policy",
         out_arg,
@@ -328,11 +323,6 @@ replay_capacity = 1000
         "--json",
         json.to_str().unwrap(),
     ]);
-    assert!(
-        eval.status.success(),
-        "{}",
-        String::from_utf8_lossy(&eval.stderr)
-    );
     let report = std::fs::read_to_string(&json).unwrap();
     assert!(report.contains("run/best"), "{report}");
     // Without the flag the same run goes on to its budget.

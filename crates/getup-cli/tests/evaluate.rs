@@ -2,7 +2,7 @@
 //! the files each command promises.
 
 mod common;
-use common::getup;
+use common::{getup, getup_ok};
 use std::path::PathBuf;
 
 const POLICY: &str = "results/a1-ksi/policy";
@@ -13,22 +13,13 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-fn ok(out: &std::process::Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
 #[test]
 fn eval_is_deterministic_for_its_seeded_starts() {
     let dir = temp("eval");
     std::fs::create_dir_all(&dir).unwrap();
     let run = |name: &str| {
         let json = dir.join(name);
-        ok(&getup(&[
+        getup_ok(&[
             "eval",
             "--policy",
             POLICY,
@@ -38,7 +29,7 @@ fn eval_is_deterministic_for_its_seeded_starts() {
             "0.3",
             "--json",
             json.to_str().unwrap(),
-        ]));
+        ]);
         std::fs::read_to_string(json).unwrap()
     };
     let (a, b) = (run("a.json"), run("b.json"));
@@ -51,7 +42,7 @@ fn eval_is_deterministic_for_its_seeded_starts() {
 #[test]
 fn robustness_sweep_writes_csv_json_and_plot() {
     let dir = temp("robustness");
-    let text = ok(&getup(&[
+    let text = getup_ok(&[
         "robustness",
         "--policy",
         POLICY,
@@ -64,14 +55,14 @@ fn robustness_sweep_writes_csv_json_and_plot() {
         "1",
         "--out",
         dir.to_str().unwrap(),
-    ]));
+    ]);
     assert!(text.contains("Friction"), "{text}");
     let csv = std::fs::read_to_string(dir.join("friction.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     assert!(csv.lines().nth(1).unwrap().starts_with("0.3,"));
     assert!(dir.join("friction.png").is_file() && dir.join("friction.json").is_file());
     // A push sweep also reports how often a standing robot fell.
-    let text = ok(&getup(&[
+    let text = getup_ok(&[
         "robustness",
         "--policy",
         POLICY,
@@ -85,14 +76,14 @@ fn robustness_sweep_writes_csv_json_and_plot() {
         "posture:standing",
         "--out",
         dir.to_str().unwrap(),
-    ]));
+    ]);
     assert!(text.contains("fell after the push"), "{text}");
 }
 
 #[test]
 fn analyze_writes_contacts_phases_and_feasibility() {
     let dir = temp("analyze");
-    let text = ok(&getup(&[
+    let text = getup_ok(&[
         "analyze",
         "--policy",
         POLICY,
@@ -100,7 +91,7 @@ fn analyze_writes_contacts_phases_and_feasibility() {
         "2",
         "--out",
         dir.to_str().unwrap(),
-    ]));
+    ]);
     for f in [
         "contacts.png",
         "phases.png",
@@ -148,7 +139,7 @@ fn plot_draws_validation_success_and_names_curves_without_it() {
         ]
     };
     let run = |a: Vec<String>| getup(&a.iter().map(String::as_str).collect::<Vec<_>>());
-    ok(&run(args(with)));
+    getup_ok(&args(with).iter().map(String::as_str).collect::<Vec<_>>());
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     let out = run(args(without));
     assert!(!out.status.success());
@@ -162,9 +153,7 @@ fn plot_draws_validation_success_and_names_curves_without_it() {
 
 #[test]
 fn eval_from_key_postures_sums_up_each_start() {
-    let text = ok(&getup(&[
-        "eval", "--policy", POLICY, "--init", "ksi", "--runs", "8",
-    ]));
+    let text = getup_ok(&["eval", "--policy", POLICY, "--init", "ksi", "--runs", "8"]);
     let by_start = text
         .lines()
         .find_map(|l| l.strip_prefix("by start: "))

@@ -15,6 +15,19 @@ pub fn getup(args: &[&str]) -> std::process::Output {
     getup_command(args).output().expect("getup runs")
 }
 
+/// `getup` with `args`, which must succeed (else its stderr is the failure): its stdout.
+#[allow(dead_code)]
+pub fn getup_ok(args: &[&str]) -> String {
+    let out = getup(args);
+    assert!(
+        out.status.success(),
+        "getup {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// A run folder under the temporary directory, removed if left by an earlier run, and a
 /// config file beside it holding `config`.
 #[allow(dead_code)]
