@@ -182,26 +182,14 @@ replay_capacity = 5000
     // Drawn as one bar per posture and episode, by `train` and by `plot --y stood_from`.
     assert!(dir.join("postures.png").is_file());
     let png = dir.join("stood.png");
-    getup_ok(&[
-        "plot",
-        "--curves",
-        d,
-        "--y",
-        "stood_from",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert!(png.is_file());
-    let two = getup(&[
-        "plot",
-        "--curves",
-        d,
-        d,
-        "--y",
-        "stood_from",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
+    let plot = |curves: &[&str]| {
+        let mut args = vec!["plot", "--curves"];
+        args.extend(curves);
+        args.extend(["--y", "stood_from", "--out", png.to_str().unwrap()]);
+        getup(&args)
+    };
+    assert!(plot(&[d]).status.success() && png.is_file());
+    let two = plot(&[d, d]);
     assert!(!two.status.success() && String::from_utf8_lossy(&two.stderr).contains("one run"));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
