@@ -1,7 +1,7 @@
 //! How far policies' deterministic actions at a settled key posture are from holding it:
 //! `cargo run --release -p getup-task --example posture_drift -- <robot> <posture> <policy dir>...`
 //! (run from the repository root). Used to show a humanoid's standing action drifting at the
-//! first actor updates (README, "The other robots").
+//! first actor updates (docs/humanoids.md, run 7).
 use getup_rl::{Env, Policy};
 use getup_sim::Robot;
 use getup_task::{FallRecovery, InitMode, TaskConfig};
