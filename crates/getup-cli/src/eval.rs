@@ -159,11 +159,18 @@ pub fn policy_env(policy: &Path, init: &InitMode) -> Result<PolicyEnv> {
     })
 }
 
-/// The task a policy was trained on, set up for evaluation from `init`: RSI starts settle first.
+/// Key-posture starts in evaluation: every joint off its posture by up to this much (rad), seeded
+/// per run, so that ten runs from a posture are ten starts, not one start ten times.
+pub const POSTURE_JITTER: f64 = 0.05;
+
+/// The task a policy was trained on, set up for evaluation from `init`: RSI starts settle first,
+/// key-posture starts are jittered.
 pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     let mut task = policy_task.clone();
     if *init == InitMode::Rsi {
         task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
+    } else {
+        task.ksi_joint_jitter = POSTURE_JITTER;
     }
     task
 }

@@ -105,7 +105,11 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
     let trained = info
         .as_ref()
         .map_or_else(TaskConfig::default, |i| i.task.clone());
-    let task = crate::eval::eval_task(&trained, &args.init);
+    // A key posture is shown as it is, not jittered as evaluation runs are.
+    let task = TaskConfig {
+        ksi_joint_jitter: trained.ksi_joint_jitter,
+        ..crate::eval::eval_task(&trained, &args.init)
+    };
     let mut env = FallRecovery::new(robot.clone(), task.clone(), args.init.clone())
         .map_err(anyhow::Error::msg)?;
     env.set_push(args.push.map(|j| {

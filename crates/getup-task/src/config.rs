@@ -28,6 +28,11 @@ pub struct TaskConfig {
     /// Key postures start this far above the ground (m) and settle under PD for `ksi_settle_seconds`.
     pub ksi_drop_height: f64,
     pub ksi_settle_seconds: f64,
+    /// Key-posture starts drawn by `reset` (KSI in training, `getup eval --init posture:..`)
+    /// offset every joint by U(-j, j) rad from the start's seeded stream, clamped to its action
+    /// range, before settling. 0 (the paper; training's default): the exact posture, the same
+    /// start whatever the seed. The test rollout never jitters.
+    pub ksi_joint_jitter: f64,
     /// RSI starts settle this long before the episode (0 in training: "dropped above the ground").
     pub rsi_settle_seconds: f64,
     /// RSI: give up looking for a pose free of self-collision after this many tries.
@@ -68,6 +73,7 @@ impl Default for TaskConfig {
             rsi_drop_height: 0.1,
             ksi_drop_height: 0.005,
             ksi_settle_seconds: 0.5,
+            ksi_joint_jitter: 0.0,
             rsi_settle_seconds: 0.0,
             rsi_max_tries: 1000,
             action_center_posture: Some("standing".into()),
@@ -121,6 +127,12 @@ impl TaskConfig {
             return Err(format!(
                 "success_bonus ({}) must be >= 0",
                 self.success_bonus
+            ));
+        }
+        if !(self.ksi_joint_jitter >= 0.0 && self.ksi_joint_jitter.is_finite()) {
+            return Err(format!(
+                "ksi_joint_jitter ({}) must be >= 0 (rad)",
+                self.ksi_joint_jitter
             ));
         }
         if self.episode_seconds <= 0.0 {

@@ -349,9 +349,19 @@ impl FallRecovery {
 
     /// Puts the robot in a key posture on the ground and lets it settle under PD.
     /// Returns false if the simulation went unstable while settling.
-    pub fn place_posture(&mut self, posture_index: usize) -> bool {
+    fn place_posture(&mut self, posture_index: usize, rng: Option<&mut ChaCha8Rng>) -> bool {
         let p = &self.world.robot.spec.postures[posture_index];
-        let (roll, pitch, joints, name) = (p.roll, p.pitch, p.joints.clone(), p.name.clone());
+        let (roll, pitch, mut joints, name) = (p.roll, p.pitch, p.joints.clone(), p.name.clone());
+        // No draw at all without jitter, so seeded runs stay as they were.
+        let jitter = self.cfg.ksi_joint_jitter;
+        if let Some(rng) = rng
+            && jitter > 0.0
+        {
+            for (q, j) in joints.iter_mut().zip(&self.world.robot.joints) {
+                *q = (*q + rng.random_range(-jitter..=jitter))
+                    .clamp(j.action_range[0], j.action_range[1]);
+            }
+        }
         self.world
             .set_pose([0.0, 0.0, 1.0], quat_from_rpy(roll, pitch, 0.0), &joints);
         self.world.lift_to_clearance(self.cfg.ksi_drop_height);
@@ -481,7 +491,7 @@ impl FallRecovery {
                     self.world.robot.name()
                 )
             })?;
-        if !self.place_posture(i) {
+        if !self.place_posture(i, None) {
             return Err(format!("posture `{name}` is unstable in simulation"));
         }
         self.start_episode(obs);
@@ -525,7 +535,7 @@ impl Env for FallRecovery {
                     })
                     .collect();
                 let i = candidates[rng.random_range(0..candidates.len())];
-                self.place_posture(i)
+                self.place_posture(i, Some(&mut rng))
             };
             if ok {
                 break;

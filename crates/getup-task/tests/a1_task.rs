@@ -246,6 +246,38 @@ fn ksi_draws_every_posture_and_ablations_split_them() {
 }
 
 #[test]
+fn key_posture_starts_jitter_by_seed_only_when_asked() {
+    let start = |jitter: f64, seed: u64| {
+        let cfg = TaskConfig {
+            ksi_joint_jitter: jitter,
+            ..TaskConfig::default()
+        };
+        let mut e = FallRecovery::new(a1(), cfg, InitMode::Posture("standing".into())).unwrap();
+        let mut obs = vec![0.0f32; e.obs_dim()];
+        e.reset(seed, &mut obs);
+        let mut q = vec![0.0; e.act_dim()];
+        e.world().joint_positions(&mut q);
+        (q, e.start_posture().map(String::from))
+    };
+    // The paper's KSI: one exact start whatever the seed.
+    assert_eq!(start(0.0, 1), start(0.0, 2));
+    // Jittered: each seed its own start, the same one again for the same seed, near the posture.
+    let (a, b) = (start(0.05, 1), start(0.05, 2));
+    assert_ne!(a.0, b.0);
+    assert_eq!(a, start(0.05, 1));
+    assert_eq!(a.1.as_deref(), Some("standing"));
+    let exact = start(0.0, 1).0;
+    let off = a.0.iter().zip(&exact).map(|(x, y)| (x - y).abs());
+    assert!(off.fold(0.0, f64::max) < 0.15, "{a:?} vs {exact:?}");
+    // A negative jitter is refused by name.
+    let bad = TaskConfig {
+        ksi_joint_jitter: -0.1,
+        ..TaskConfig::default()
+    };
+    assert!(bad.check().unwrap_err().contains("ksi_joint_jitter"));
+}
+
+#[test]
 fn ksi_rsi_mixes_random_falls_with_key_postures() {
     let mut e = env("ksi+rsi".parse().unwrap());
     let mut obs = vec![0.0f32; 45];
