@@ -38,3 +38,17 @@ $getup eval --policy "$sr/policy" --runs 60 --json "$sr/eval-last-rsi-60.json" |
 $getup render --policy "$sr/policy" --init posture:squatting --seconds 3 --fps 10 --out runs/sigmaban-squatting.gif \
   --strip "$sr/squatting.png" --strip-frames 5 --width 320 --height 240
 
+# The same run continued with half_kneeling in the graph and key-posture validation
+# (results/sigmaban/reflex-long): random falls, every key posture (10 jittered starts each), strips.
+sl=results/sigmaban/reflex-long
+for p in policy best; do
+  $getup eval --policy "$sl/$p" --runs 60 --json "$sl/eval-$p-rsi-60.json" | tail -n 1
+done
+for p in policy best; do
+  for posture in standing squatting half_kneeling kneeling sitting prone supine left_side right_side; do
+    echo "$p from $posture: $($getup eval --policy "$sl/$p" --runs 10 --init "posture:$posture" | tail -n 1)"
+  done
+done > "$sl/key-postures.txt"
+$getup plot --curves "$sl" --y stood_from --out "$sl/stood-from.png"
+$getup render --policy "$sl/best" --init posture:half_kneeling --seconds 3 --fps 10 --out runs/sigmaban-half-kneeling.gif \
+  --strip "$sl/half-kneeling.png" --strip-frames 5 --width 320 --height 240

@@ -411,7 +411,7 @@ pub fn train(
         write_curve(&curve_path, &rows)?;
         plot_curve(&out.join("curve.png"), &cfg.robot, &rows)?;
         if !postures.is_empty() {
-            plot_postures(&out.join("postures.png"), &cfg.robot, &rows, &postures)?;
+            plot_postures(&out.join("stood-from.png"), &cfg.robot, &rows, &postures)?;
         }
         let meta = learner.policy_meta(header.clone());
         write_atomically(&out.join("policy"), |d| save_policy(d, &learner.sac, &meta))

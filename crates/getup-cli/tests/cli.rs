@@ -180,7 +180,7 @@ replay_capacity = 5000
         assert_eq!(share, stood.len() as f64 / postures.len() as f64, "{line}");
     }
     // Drawn as one bar per posture and episode, by `train` and by `plot --y stood_from`.
-    assert!(dir.join("postures.png").is_file());
+    assert!(dir.join("stood-from.png").is_file());
     let png = dir.join("stood.png");
     let plot = |curves: &[&str]| {
         let mut args = vec!["plot", "--curves"];
