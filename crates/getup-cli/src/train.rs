@@ -125,6 +125,18 @@ fn score(row: &CurveRow) -> (f64, f64, f64) {
     )
 }
 
+/// A run folder's `config.toml`.
+fn read_run_config(path: &Path) -> Result<TrainConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str::<TrainConfig>(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// The robot's key postures by name, in its spec's order.
+fn posture_names(robot: &getup_sim::Robot) -> Vec<String> {
+    robot.spec.postures.iter().map(|p| p.name.clone()).collect()
+}
+
 pub fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
     let mut r =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
@@ -220,10 +232,7 @@ pub fn train(
         if !ckpt.is_dir() {
             bail!("{}: no checkpoint to resume from", ckpt.display());
         }
-        let text = std::fs::read_to_string(&config_path)
-            .with_context(|| format!("reading {}", config_path.display()))?;
-        let cfg = toml::from_str::<TrainConfig>(&text)
-            .with_context(|| format!("parsing {}", config_path.display()))?;
+        let cfg = read_run_config(&config_path)?;
         cfg.sac
             .check()
             .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", config_path.display()))?;
@@ -259,8 +268,8 @@ pub fn train(
             .map_err(anyhow::Error::msg)?,
         );
     }
-    let postures: Vec<String> = if cfg.validation_postures {
-        robot.spec.postures.iter().map(|p| p.name.clone()).collect()
+    let postures = if cfg.validation_postures {
+        posture_names(&robot)
     } else {
         Vec::new()
     };
@@ -472,15 +481,8 @@ fn plot_run_postures(curves: &[PathBuf], out: &Path) -> Result<()> {
     let [run] = curves else {
         bail!("--y stood_from draws one run: give one run folder");
     };
-    let config_path = run.join("config.toml");
-    let text = std::fs::read_to_string(&config_path).with_context(|| {
-        format!(
-            "reading {} (--y stood_from needs a run folder)",
-            config_path.display()
-        )
-    })?;
-    let cfg = toml::from_str::<TrainConfig>(&text)
-        .with_context(|| format!("parsing {}", config_path.display()))?;
+    let cfg =
+        read_run_config(&run.join("config.toml")).context("--y stood_from needs a run folder")?;
     let rows = read_curve(&run.join("curve.csv"))?;
     if rows.iter().all(|r| r.stood_from.is_none()) {
         bail!(
@@ -488,8 +490,7 @@ fn plot_run_postures(curves: &[PathBuf], out: &Path) -> Result<()> {
             run.display()
         );
     }
-    let robot = load_robot(&cfg.robot)?;
-    let postures: Vec<String> = robot.spec.postures.iter().map(|p| p.name.clone()).collect();
+    let postures = posture_names(&*load_robot(&cfg.robot)?);
     plot_postures(out, &cfg.robot, &rows, &postures)
 }
 
