@@ -167,6 +167,8 @@ pub const POSTURE_JITTER: f64 = 0.05;
 /// key-posture starts are jittered.
 pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     let mut task = policy_task.clone();
+    // Evaluation starts are its own seeded falls, never the training's kept failures.
+    task.failed_start_replay = 0.0;
     if *init == InitMode::Rsi {
         task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
     } else {

@@ -78,8 +78,9 @@ enum Command {
         /// x axis: minutes, episodes or samples.
         #[arg(long, default_value = "minutes")]
         x: String,
-        /// y column: test_return, train_return, train_success, validation_success or
-        /// posture_success; or stood_from: which key postures one run's policy stood up from.
+        /// y column: test_return, train_return, train_success, validation_success,
+        /// posture_success or kept_failed_starts; or stood_from: which key postures one run's
+        /// policy stood up from.
         #[arg(long, default_value = "test_return")]
         y: String,
         #[arg(long)]

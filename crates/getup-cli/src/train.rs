@@ -69,6 +69,10 @@ pub struct CurveRow {
     /// Those postures' names, separated by spaces.
     #[serde(default)]
     pub stood_from: Option<String>,
+    /// Failed-from starts the training environments keep for a replay at the episode's end
+    /// (`[task] failed_start_replay`; empty when it is off and in older curves).
+    #[serde(default)]
+    pub kept_failed_starts: Option<usize>,
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
@@ -192,7 +196,12 @@ pub fn plot_postures(
     rows: &[CurveRow],
     postures: &[String],
 ) -> Result<()> {
-    let rows: Vec<&CurveRow> = rows.iter().filter(|r| r.stood_from.is_some()).collect();
+    // Rows of episodes with the posture rollouts: their share is there even where no posture was
+    // stood from (an empty stood_from cell reads back as None).
+    let rows: Vec<&CurveRow> = rows
+        .iter()
+        .filter(|r| r.posture_success.is_some())
+        .collect();
     let episodes: Vec<f64> = rows.iter().map(|r| r.episode as f64).collect();
     let stood: Vec<Vec<bool>> = rows
         .iter()
@@ -387,12 +396,16 @@ pub fn train(
             validation_success,
             posture_success,
             stood_from: (!postures.is_empty()).then(|| stood_from.join(" ")),
+            kept_failed_starts: (cfg.task.failed_start_replay > 0.0).then(|| {
+                let envs = learner.envs().envs();
+                envs.iter().map(FallRecovery::failed_starts_kept).sum()
+            }),
             alpha: learner.sac.alpha(),
             critic_loss: u.critic_loss,
             entropy: u.entropy,
         };
         let message = format!(
-            "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok) alpha {:.3}",
+            "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok){} alpha {:.3}",
             row.transitions,
             row.test_return,
             if row.test_success { " STANDS" } else { "" },
@@ -407,6 +420,10 @@ pub fn train(
             },
             row.train_return,
             100.0 * row.train_success,
+            match row.kept_failed_starts {
+                Some(k) => format!(" kept {k}"),
+                None => String::new(),
+            },
             row.alpha
         );
         // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per checkpoint.
@@ -484,7 +501,7 @@ fn plot_run_postures(curves: &[PathBuf], out: &Path) -> Result<()> {
     let cfg =
         read_run_config(&run.join("config.toml")).context("--y stood_from needs a run folder")?;
     let rows = read_curve(&run.join("curve.csv"))?;
-    if rows.iter().all(|r| r.stood_from.is_none()) {
+    if rows.iter().all(|r| r.posture_success.is_none()) {
         bail!(
             "{}: no stood_from column (a run without validation_postures)",
             run.display()
@@ -535,9 +552,10 @@ pub fn plot_runs(
             "train_success" => Ok(Some(r.train_success)),
             "validation_success" => Ok(r.validation_success),
             "posture_success" => Ok(r.posture_success),
+            "kept_failed_starts" => Ok(r.kept_failed_starts.map(|k| k as f64)),
             other => bail!(
                 "--y {other}: use test_return, train_return, train_success, validation_success, \
-                 posture_success or stood_from"
+                 posture_success, kept_failed_starts or stood_from"
             ),
         };
         let mut curve = Vec::new();
@@ -548,7 +566,7 @@ pub fn plot_runs(
         }
         if curve.is_empty() && !rows.is_empty() {
             bail!(
-                "{}: no {y} column (a run without validation falls or postures)",
+                "{}: no {y} column (a run without validation falls, postures or failed-start replay)",
                 file.display()
             );
         }
@@ -598,6 +616,7 @@ mod tests {
             validation_success: validation,
             posture_success: postures,
             stood_from: None,
+            kept_failed_starts: None,
             alpha: 0.0,
             critic_loss: 0.0,
             entropy: 0.0,

@@ -90,6 +90,7 @@ samples_per_episode = 200
 checkpoint_every = 1
 validation_postures = true
 [task]
+failed_start_replay = 0.5
 [learner]
 num_envs = 2
 warmup_steps = 200
@@ -178,6 +179,12 @@ replay_capacity = 5000
         assert!(!stood.contains(&"supine"), "{line}");
         let share: f64 = cells[share].parse().unwrap();
         assert_eq!(share, stood.len() as f64 / postures.len() as f64, "{line}");
+    }
+    // With the failed-start replay on, how many starts the two environments keep (32 each).
+    let kept = at("kept_failed_starts");
+    for line in curve.lines().skip(1) {
+        let k: usize = line.split(',').nth(kept).unwrap().parse().unwrap();
+        assert!(k <= 64, "{line}");
     }
     // Drawn as one bar per posture and episode, by `train` and by `plot --y stood_from`.
     assert!(dir.join("stood-from.png").is_file());

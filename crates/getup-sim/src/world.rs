@@ -385,6 +385,24 @@ impl World {
         self.data
             .state(mujoco_rs::mujoco_c::mjtState::mjSTATE_INTEGRATION as u32)
     }
+
+    /// Puts the world back into a state [`Self::integration_state`] returned: the robot where it
+    /// was and moving as it was, with kinematics and contacts recomputed. The next step continues
+    /// as the original did.
+    pub fn restore_integration_state(&mut self, state: &[f64]) -> Result<(), String> {
+        self.data.reset();
+        self.data
+            .set_state(
+                state,
+                mujoco_rs::mujoco_c::mjtState::mjSTATE_INTEGRATION as u32,
+            )
+            .map_err(|e| format!("restoring a simulation state: {e}"))?;
+        self.torques.iter_mut().for_each(|t| *t = 0.0);
+        self.bad_qacc_seen = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number;
+        self.data.forward();
+        self.refresh_contacts();
+        Ok(())
+    }
 }
 
 /// The robot bodies in touch with the ground in MuJoCo's current contact list (a body once per

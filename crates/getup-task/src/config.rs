@@ -33,6 +33,17 @@ pub struct TaskConfig {
     /// range, before settling. 0 (the paper; training's default): the exact posture, the same
     /// start whatever the seed. The test rollout never jitters.
     pub ksi_joint_jitter: f64,
+    /// Beyond the paper: the share of training resets that restart from a start the policy
+    /// failed from earlier (a failed-start replay). After an episode started by `reset` ends
+    /// without success, its start (the simulation state, the PD targets) joins a per-environment
+    /// pool of `failed_start_pool` (oldest out first); a replayed start that is failed again
+    /// goes back for at most `failed_start_tries` replays, one stood up from leaves. Evaluations
+    /// of B1 and Jueying Pro failed on the same few random falls again and again (lying on a side
+    /// with the legs up); half-random starts meet such a fall once. 0 (the paper): off. The pool
+    /// starts empty on `--resume`.
+    pub failed_start_replay: f64,
+    pub failed_start_pool: usize,
+    pub failed_start_tries: usize,
     /// RSI starts settle this long before the episode (0 in training: "dropped above the ground").
     pub rsi_settle_seconds: f64,
     /// RSI: give up looking for a pose free of self-collision after this many tries.
@@ -74,6 +85,9 @@ impl Default for TaskConfig {
             ksi_drop_height: 0.005,
             ksi_settle_seconds: 0.5,
             ksi_joint_jitter: 0.0,
+            failed_start_replay: 0.0,
+            failed_start_pool: 32,
+            failed_start_tries: 3,
             rsi_settle_seconds: 0.0,
             rsi_max_tries: 1000,
             action_center_posture: Some("standing".into()),
@@ -134,6 +148,20 @@ impl TaskConfig {
                 "ksi_joint_jitter ({}) must be >= 0 (rad)",
                 self.ksi_joint_jitter
             ));
+        }
+        if !(0.0..=1.0).contains(&self.failed_start_replay) {
+            return Err(format!(
+                "failed_start_replay ({}) must lie in [0, 1] (a share of resets)",
+                self.failed_start_replay
+            ));
+        }
+        if self.failed_start_replay > 0.0
+            && (self.failed_start_pool == 0 || self.failed_start_tries == 0)
+        {
+            return Err(
+                "failed_start_pool and failed_start_tries must be >= 1 with failed_start_replay on"
+                    .into(),
+            );
         }
         if self.episode_seconds <= 0.0 {
             return Err("episode_seconds must be > 0".into());

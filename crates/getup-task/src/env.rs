@@ -26,6 +26,7 @@ use getup_sim::math::{self, quat_from_rpy};
 use getup_sim::{Robot, StepHealth, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 /// Observation size for a robot: Table I.
@@ -90,6 +91,20 @@ pub struct FallRecovery {
     action_maps: Vec<JointActionMap>,
     /// A force on the base during part of each episode (robustness test IV.E.3).
     push: Option<Push>,
+    /// Starts failed from, kept for replay (`TaskConfig::failed_start_replay`), oldest first.
+    failed_starts: VecDeque<KeptStart>,
+    /// This episode's start, while it may still join `failed_starts`.
+    episode_start: Option<KeptStart>,
+}
+
+/// A start as `reset` left it, to begin an episode from it again.
+#[derive(Debug, Clone)]
+struct KeptStart {
+    state: Box<[f64]>,
+    targets: Vec<f64>,
+    posture: Option<String>,
+    /// Times it has been replayed.
+    replays: usize,
 }
 
 /// A constant force on the robot base (world frame, N) from `start_seconds` into the episode for
@@ -169,6 +184,8 @@ impl FallRecovery {
         Ok(FallRecovery {
             action_maps,
             push: None,
+            failed_starts: VecDeque::new(),
+            episode_start: None,
             state_filter: Butterworth::new(
                 cfg.state_filter_order,
                 cfg.state_filter_hz,
@@ -229,6 +246,47 @@ impl FallRecovery {
 
     pub fn start_posture(&self) -> Option<&str> {
         self.start_posture.as_deref()
+    }
+
+    /// Failed-from starts waiting for a replay (`TaskConfig::failed_start_replay`).
+    pub fn failed_starts_kept(&self) -> usize {
+        self.failed_starts.len()
+    }
+
+    /// How often this episode's start had been begun from before (0: a fresh start).
+    pub fn start_replays(&self) -> usize {
+        self.episode_start.as_ref().map_or(0, |s| s.replays)
+    }
+
+    /// Keeps the start of an episode that ended without success for a replay, unless it has
+    /// had its replays; forgets it otherwise.
+    fn end_episode(&mut self, stood: bool) {
+        let Some(start) = self.episode_start.take() else {
+            return;
+        };
+        if !stood && start.replays < self.cfg.failed_start_tries {
+            self.failed_starts.push_back(start);
+            while self.failed_starts.len() > self.cfg.failed_start_pool {
+                self.failed_starts.pop_front();
+            }
+        }
+    }
+
+    /// Begins the episode from a kept start drawn with `rng`; false if there is none.
+    fn replay_failed_start(&mut self, rng: &mut ChaCha8Rng) -> bool {
+        if self.failed_starts.is_empty() {
+            return false;
+        }
+        let i = rng.random_range(0..self.failed_starts.len());
+        let mut start = self.failed_starts.remove(i).expect("index in range");
+        if self.world.restore_integration_state(&start.state).is_err() {
+            return false;
+        }
+        self.targets.clone_from(&start.targets);
+        self.start_posture.clone_from(&start.posture);
+        start.replays += 1;
+        self.episode_start = Some(start);
+        true
     }
 
     pub fn last_reward(&self) -> &RewardTerms {
@@ -441,6 +499,8 @@ impl FallRecovery {
             if self.world.pd_step(&self.targets) == StepHealth::Unstable {
                 obs.iter_mut().for_each(|o| *o = 0.0);
                 self.steps += 1;
+                // A start that blew up is not one to learn standing from.
+                self.episode_start = None;
                 return Step {
                     unstable: true,
                     terminated: true,
@@ -467,10 +527,14 @@ impl FallRecovery {
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
         }
+        let truncated = self.steps >= self.cfg.episode_steps();
+        if truncated {
+            self.end_episode(success);
+        }
         Step {
             reward: self.last_reward.total as f32,
             terminated: false,
-            truncated: self.steps >= self.cfg.episode_steps(),
+            truncated,
             unstable: false,
             success,
         }
@@ -491,6 +555,7 @@ impl FallRecovery {
                     self.world.robot.name()
                 )
             })?;
+        self.episode_start = None;
         if !self.place_posture(i, None) {
             return Err(format!("posture `{name}` is unstable in simulation"));
         }
@@ -510,6 +575,13 @@ impl Env for FallRecovery {
 
     fn reset(&mut self, seed: u64, obs: &mut [f32]) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        self.episode_start = None;
+        // No draw without the replay, so seeded runs stay as they were.
+        let replay = self.cfg.failed_start_replay;
+        if replay > 0.0 && rng.random_bool(replay) && self.replay_failed_start(&mut rng) {
+            self.start_episode(obs);
+            return;
+        }
         // A start that goes unstable while settling is redrawn from the same stream.
         for _ in 0..100 {
             let random_fall = match &self.init {
@@ -540,6 +612,14 @@ impl Env for FallRecovery {
             if ok {
                 break;
             }
+        }
+        if replay > 0.0 {
+            self.episode_start = Some(KeptStart {
+                state: self.world.integration_state(),
+                targets: self.targets.clone(),
+                posture: self.start_posture.clone(),
+                replays: 0,
+            });
         }
         self.start_episode(obs);
     }

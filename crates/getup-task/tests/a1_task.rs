@@ -278,6 +278,62 @@ fn key_posture_starts_jitter_by_seed_only_when_asked() {
 }
 
 #[test]
+fn failed_starts_are_replayed_exactly_until_stood_from_or_out_of_tries() {
+    let task = |replay: f64| TaskConfig {
+        failed_start_replay: replay,
+        failed_start_tries: 2,
+        episode_seconds: 0.4,
+        ..TaskConfig::default()
+    };
+    let steps = task(1.0).episode_steps();
+    let mut e = FallRecovery::new(a1(), task(1.0), InitMode::Rsi).unwrap();
+    let mut obs = vec![0.0f32; e.obs_dim()];
+    e.reset(1, &mut obs);
+    assert_eq!((e.start_replays(), e.failed_starts_kept()), (0, 0));
+    let (first_obs, first_state) = (obs.clone(), e.world().integration_state());
+    // Held still, a random fall ends lying: its start is kept.
+    let end = hold(&mut e, steps, &mut obs);
+    assert!(end.truncated && !end.success);
+    let first_end = e.world().integration_state();
+    assert_eq!(e.failed_starts_kept(), 1);
+    // The next reset, whatever its seed, begins from that very start and runs the same way.
+    e.reset(2, &mut obs);
+    assert_eq!((e.start_replays(), e.failed_starts_kept()), (1, 0));
+    assert_eq!(obs, first_obs);
+    assert_eq!(e.world().integration_state(), first_state);
+    assert_eq!(e.start_posture(), None);
+    hold(&mut e, steps, &mut obs);
+    assert_eq!(e.world().integration_state(), first_end);
+    // Failed again: back in the pool for its second and last replay, then gone.
+    assert_eq!(e.failed_starts_kept(), 1);
+    e.reset(3, &mut obs);
+    assert_eq!(e.start_replays(), 2);
+    hold(&mut e, steps, &mut obs);
+    assert_eq!(e.failed_starts_kept(), 0);
+    e.reset(4, &mut obs);
+    assert_eq!(e.start_replays(), 0);
+    assert_ne!(obs, first_obs);
+
+    // A start stood from is not kept; without the replay nothing is.
+    let mut standing =
+        FallRecovery::new(a1(), task(1.0), InitMode::Posture("standing".into())).unwrap();
+    standing.reset(1, &mut obs);
+    assert!(hold(&mut standing, steps, &mut obs).success);
+    assert_eq!(standing.failed_starts_kept(), 0);
+    let mut off = FallRecovery::new(a1(), task(0.0), InitMode::Rsi).unwrap();
+    off.reset(1, &mut obs);
+    hold(&mut off, steps, &mut obs);
+    assert_eq!(off.failed_starts_kept(), 0);
+    // Not a share: refused by name.
+    assert!(
+        task(1.5)
+            .check()
+            .unwrap_err()
+            .contains("failed_start_replay")
+    );
+}
+
+#[test]
 fn ksi_rsi_mixes_random_falls_with_key_postures() {
     let mut e = env("ksi+rsi".parse().unwrap());
     let mut obs = vec![0.0f32; 45];
