@@ -79,7 +79,7 @@ enum Command {
         #[arg(long, default_value = "minutes")]
         x: String,
         /// y column: test_return, train_return, train_success, validation_success,
-        /// posture_success or kept_failed_starts; or stood_from: which key postures one run's
+        /// confirmed_success, posture_success or kept_failed_starts; or stood_from: which key postures one run's
         /// policy stood up from.
         #[arg(long, default_value = "test_return")]
         y: String,
@@ -250,6 +250,7 @@ pub(crate) fn default_train_config(
         samples_per_episode: 5000,
         checkpoint_every: 5,
         validation_falls: 8,
+        validation_confirm_falls: 24,
         validation_postures: false,
         task: TaskConfig::default(),
         learner: getup_rl::LearnerConfig::default(),

@@ -31,6 +31,13 @@ pub struct TrainConfig {
     /// stood up from 46 of 60 falls, the run's last policy from 53.
     #[serde(default)]
     pub validation_falls: usize,
+    /// This many more seeded random falls (seeds of their own) for a policy whose validation
+    /// falls put it level with `best/` or above; `best/` then ranks by the share over all of
+    /// them (beyond the paper; 0: off). Eight falls tie: 113 of B1's first 329 episodes stood up
+    /// from all eight, and the test return that broke the tie picked a policy that stood from 51
+    /// of `eval`'s 60 falls where the last one stood from 55.
+    #[serde(default)]
+    pub validation_confirm_falls: usize,
     /// Also a deterministic rollout from every key posture of the robot's graph after every
     /// episode (beyond the paper): how far up the graph the policy gets up from, which `best/`
     /// ranks by next. For humanoids, which stand from no random fall for a long time, it is the
@@ -69,6 +76,10 @@ pub struct CurveRow {
     /// Those postures' names, separated by spaces.
     #[serde(default)]
     pub stood_from: Option<String>,
+    /// Share of the validation and confirmation falls that ended standing, for an episode whose
+    /// validation falls called for the confirmation (`validation_confirm_falls`); empty otherwise.
+    #[serde(default)]
+    pub confirmed_success: Option<f64>,
     /// Failed-from starts the training environments keep for a replay at the episode's end
     /// (`[task] failed_start_replay`; empty when it is off and in older curves).
     #[serde(default)]
@@ -119,14 +130,22 @@ fn stop_on_signals() {
     }
 }
 
-/// How `best/` ranks policies: validation falls stood up from, then key postures stood up from,
-/// then the test return.
+/// How `best/` ranks policies: random falls stood up from (all the confirmation falls too where
+/// they ran), then key postures stood up from, then the test return.
 fn score(row: &CurveRow) -> (f64, f64, f64) {
     (
-        row.validation_success.unwrap_or(0.0),
+        row.confirmed_success
+            .or(row.validation_success)
+            .unwrap_or(0.0),
         row.posture_success.unwrap_or(0.0),
         row.test_return,
     )
+}
+
+/// Whether an episode's policy gets the confirmation falls: it stood up from some validation
+/// falls, as large a share as `best/`'s.
+fn calls_for_confirmation(validation: Option<f64>, best_falls: f64, confirm_falls: usize) -> bool {
+    confirm_falls > 0 && validation.is_some_and(|v| v > 0.0 && v >= best_falls)
 }
 
 /// A run folder's `config.toml`.
@@ -286,6 +305,19 @@ pub fn train(
         eval_envs.push(make_env(&cfg, &robot)?);
     }
     let falls = 1..1 + cfg.validation_falls;
+    let mut confirm_envs = Vec::new();
+    for _ in 0..cfg.validation_confirm_falls {
+        confirm_envs.push(
+            FallRecovery::new(
+                robot.clone(),
+                crate::eval::eval_task(&cfg.task, &InitMode::Rsi),
+                InitMode::Rsi,
+            )
+            .map_err(anyhow::Error::msg)?,
+        );
+    }
+    // Past the validation falls' seeds.
+    let confirm_seed_base = VALIDATION_SEED_BASE + cfg.validation_falls as u64;
     let test_posture = robot.spec.initial_states.test_posture.clone();
     let header = task_header(&cfg);
 
@@ -370,9 +402,23 @@ pub fn train(
             },
         );
         let (test_return, test_success, _) = results[0];
-        let validation_success = (cfg.validation_falls > 0).then(|| {
-            let stood = results[falls.clone()].iter().filter(|r| r.1).count();
-            stood as f64 / cfg.validation_falls as f64
+        let validation_stood = results[falls.clone()].iter().filter(|r| r.1).count();
+        let validation_success = (cfg.validation_falls > 0)
+            .then(|| validation_stood as f64 / cfg.validation_falls as f64);
+        let confirmed_success = calls_for_confirmation(
+            validation_success,
+            best.0,
+            cfg.validation_confirm_falls,
+        )
+        .then(|| {
+            let confirmations = evaluate_many(
+                &mut confirm_envs,
+                &sampler,
+                &learner.normalizer,
+                |j, e: &mut FallRecovery, o: &mut [f32]| e.reset(confirm_seed_base + j as u64, o),
+            );
+            let stood = validation_stood + confirmations.iter().filter(|r| r.1).count();
+            stood as f64 / (cfg.validation_falls + cfg.validation_confirm_falls) as f64
         });
         let stood_from: Vec<&str> = postures
             .iter()
@@ -396,6 +442,7 @@ pub fn train(
             validation_success,
             posture_success,
             stood_from: (!postures.is_empty()).then(|| stood_from.join(" ")),
+            confirmed_success,
             kept_failed_starts: (cfg.task.failed_start_replay > 0.0).then(|| {
                 let envs = learner.envs().envs();
                 envs.iter().map(FallRecovery::failed_starts_kept).sum()
@@ -409,9 +456,11 @@ pub fn train(
             row.transitions,
             row.test_return,
             if row.test_success { " STANDS" } else { "" },
-            match row.validation_success {
-                Some(v) => format!(" falls {:.0}%", 100.0 * v),
-                None => String::new(),
+            match (row.validation_success, row.confirmed_success) {
+                (Some(v), Some(c)) =>
+                    format!(" falls {:.0}% (confirmed {:.0}%)", 100.0 * v, 100.0 * c),
+                (Some(v), None) => format!(" falls {:.0}%", 100.0 * v),
+                _ => String::new(),
             },
             if postures.is_empty() {
                 String::new()
@@ -551,11 +600,12 @@ pub fn plot_runs(
             "train_return" => Ok(Some(r.train_return)),
             "train_success" => Ok(Some(r.train_success)),
             "validation_success" => Ok(r.validation_success),
+            "confirmed_success" => Ok(r.confirmed_success),
             "posture_success" => Ok(r.posture_success),
             "kept_failed_starts" => Ok(r.kept_failed_starts.map(|k| k as f64)),
             other => bail!(
                 "--y {other}: use test_return, train_return, train_success, validation_success, \
-                 posture_success, kept_failed_starts or stood_from"
+                 confirmed_success, posture_success, kept_failed_starts or stood_from"
             ),
         };
         let mut curve = Vec::new();
@@ -616,6 +666,7 @@ mod tests {
             validation_success: validation,
             posture_success: postures,
             stood_from: None,
+            confirmed_success: None,
             kept_failed_starts: None,
             alpha: 0.0,
             critic_loss: 0.0,
@@ -641,6 +692,28 @@ mod tests {
         assert!(
             score(&row(Some(0.0), Some(1.0 / 9.0), 100.0)) > score(&row(Some(0.0), None, 197.0))
         );
+    }
+
+    #[test]
+    fn confirmation_falls_decide_between_policies_the_validation_falls_tie() {
+        // Level with best/ (or above) and standing from some: confirmed.
+        assert!(calls_for_confirmation(Some(1.0), 1.0, 24));
+        assert!(calls_for_confirmation(Some(0.875), 0.85, 24));
+        // Below best/, standing from none, without validation falls, or switched off: not.
+        assert!(!calls_for_confirmation(Some(0.75), 0.9, 24));
+        assert!(!calls_for_confirmation(Some(0.0), 0.0, 24));
+        assert!(!calls_for_confirmation(None, 0.0, 24));
+        assert!(!calls_for_confirmation(Some(1.0), 0.9, 0));
+        // All 8 validation falls but 28 of 32 in all loses to 7 of 8 and 31 of 32.
+        let confirmed = |v: f64, c: f64, ret: f64| CurveRow {
+            confirmed_success: Some(c),
+            ..row(Some(v), None, ret)
+        };
+        assert!(
+            score(&confirmed(0.875, 31.0 / 32.0, 150.0)) > score(&confirmed(1.0, 0.875, 220.0))
+        );
+        // Without the confirmation the validation share counts, as before.
+        assert!(score(&row(Some(1.0), None, 150.0)) > score(&confirmed(0.875, 0.9, 220.0)));
     }
 
     #[test]

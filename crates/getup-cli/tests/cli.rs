@@ -89,6 +89,7 @@ seed = 0
 samples_per_episode = 200
 checkpoint_every = 1
 validation_postures = true
+validation_confirm_falls = 2
 [task]
 failed_start_replay = 0.5
 [learner]
@@ -179,6 +180,20 @@ replay_capacity = 5000
         assert!(!stood.contains(&"supine"), "{line}");
         let share: f64 = cells[share].parse().unwrap();
         assert_eq!(share, stood.len() as f64 / postures.len() as f64, "{line}");
+    }
+    // Confirmation falls run only for a policy that stood up from some validation falls; their
+    // share is over the 8 + 2 falls.
+    let (validation, confirmed) = (at("validation_success"), at("confirmed_success"));
+    for line in curve.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        if let Ok(c) = cells[confirmed].parse::<f64>() {
+            let v: f64 = cells[validation].parse().unwrap();
+            assert!(
+                v > 0.0 && (c * 10.0 - (c * 10.0).round()).abs() < 1e-9,
+                "{line}"
+            );
+            assert!(c >= v * 8.0 / 10.0 && c <= (v * 8.0 + 2.0) / 10.0, "{line}");
+        }
     }
     // With the failed-start replay on, how many starts the two environments keep (32 each).
     let kept = at("kept_failed_starts");
