@@ -107,6 +107,21 @@ fn make_env(cfg: &TrainConfig, robot: &std::sync::Arc<getup_sim::Robot>) -> Resu
     FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()).map_err(anyhow::Error::msg)
 }
 
+/// `n` environments for random falls settled as `getup eval` settles them.
+fn fall_envs(
+    cfg: &TrainConfig,
+    robot: &std::sync::Arc<getup_sim::Robot>,
+    n: usize,
+) -> Result<Vec<FallRecovery>> {
+    let task = crate::eval::eval_task(&cfg.task, &InitMode::Rsi);
+    (0..n)
+        .map(|_| {
+            FallRecovery::new(robot.clone(), task.clone(), InitMode::Rsi)
+                .map_err(anyhow::Error::msg)
+        })
+        .collect()
+}
+
 /// Seeds of the validation falls: their own range, above `eval::EVAL_SEED_BASE`'s starts.
 const VALIDATION_SEED_BASE: u64 = 2_000_000_000;
 
@@ -286,16 +301,7 @@ pub fn train(
     // After each episode: the test rollout (environment 0), the validation falls (settled as
     // `getup eval` settles them) and the key postures, all at once, one task each.
     let mut eval_envs = vec![make_env(&cfg, &robot)?];
-    for _ in 0..cfg.validation_falls {
-        eval_envs.push(
-            FallRecovery::new(
-                robot.clone(),
-                crate::eval::eval_task(&cfg.task, &InitMode::Rsi),
-                InitMode::Rsi,
-            )
-            .map_err(anyhow::Error::msg)?,
-        );
-    }
+    eval_envs.extend(fall_envs(&cfg, &robot, cfg.validation_falls)?);
     let postures = if cfg.validation_postures {
         posture_names(&robot)
     } else {
@@ -305,17 +311,7 @@ pub fn train(
         eval_envs.push(make_env(&cfg, &robot)?);
     }
     let falls = 1..1 + cfg.validation_falls;
-    let mut confirm_envs = Vec::new();
-    for _ in 0..cfg.validation_confirm_falls {
-        confirm_envs.push(
-            FallRecovery::new(
-                robot.clone(),
-                crate::eval::eval_task(&cfg.task, &InitMode::Rsi),
-                InitMode::Rsi,
-            )
-            .map_err(anyhow::Error::msg)?,
-        );
-    }
+    let mut confirm_envs = fall_envs(&cfg, &robot, cfg.validation_confirm_falls)?;
     // Past the validation falls' seeds.
     let confirm_seed_base = VALIDATION_SEED_BASE + cfg.validation_falls as u64;
     let test_posture = robot.spec.initial_states.test_posture.clone();
