@@ -83,6 +83,9 @@ enum Command {
         /// policy stood up from.
         #[arg(long, default_value = "test_return")]
         y: String,
+        /// Plot each point as the mean of it and the N - 1 before it.
+        #[arg(long, default_value_t = 1)]
+        smooth: usize,
         #[arg(long)]
         out: PathBuf,
         #[arg(long, default_value = "learning curves")]
@@ -376,9 +379,10 @@ fn main() -> Result<()> {
             labels,
             x,
             y,
+            smooth,
             out,
             title,
-        } => train::plot_runs(&curves, &labels, &x, &y, &out, &title),
+        } => train::plot_runs(&curves, &labels, &x, &y, smooth, &out, &title),
         Command::Bench {
             robots,
             seconds,

@@ -557,11 +557,29 @@ fn plot_run_postures(curves: &[PathBuf], out: &Path) -> Result<()> {
 }
 
 /// Several runs' curves in one chart (`getup plot`).
+/// Each point's y replaced by the mean of it and the `n - 1` points before it (fewer at the
+/// start): a per-episode share of 8 falls moves in steps of 1/8 and reads better averaged.
+fn trailing_mean(points: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
+    let n = n.max(1);
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, _))| {
+            let window = &points[(i + 1).saturating_sub(n)..=i];
+            (
+                x,
+                window.iter().map(|p| p.1).sum::<f64>() / window.len() as f64,
+            )
+        })
+        .collect()
+}
+
 pub fn plot_runs(
     curves: &[PathBuf],
     labels: &[String],
     x: &str,
     y: &str,
+    smooth: usize,
     out: &Path,
     title: &str,
 ) -> Result<()> {
@@ -616,7 +634,7 @@ pub fn plot_runs(
                 file.display()
             );
         }
-        points.push(curve);
+        points.push(trailing_mean(&curve, smooth));
         names.push(labels.get(i).cloned().unwrap_or_else(|| {
             let stem = if c.is_dir() {
                 c.file_name()
@@ -642,7 +660,12 @@ pub fn plot_runs(
         "episodes" => "training episode",
         _ => "transitions",
     };
-    line_chart(out, title, x_label, y, &series)
+    let y_label = if smooth > 1 {
+        format!("{y} (mean of {smooth} episodes)")
+    } else {
+        y.to_string()
+    };
+    line_chart(out, title, x_label, &y_label, &series)
 }
 
 #[cfg(test)]
@@ -688,6 +711,17 @@ mod tests {
         assert!(
             score(&row(Some(0.0), Some(1.0 / 9.0), 100.0)) > score(&row(Some(0.0), None, 197.0))
         );
+    }
+
+    #[test]
+    fn smoothing_averages_each_point_with_those_before_it() {
+        let p = [(1.0, 0.0), (2.0, 1.0), (3.0, 0.5), (4.0, 1.0)];
+        assert_eq!(trailing_mean(&p, 1), p.to_vec());
+        assert_eq!(
+            trailing_mean(&p, 2),
+            vec![(1.0, 0.0), (2.0, 0.5), (3.0, 0.75), (4.0, 0.75)]
+        );
+        assert_eq!(trailing_mean(&p, 10)[3], (4.0, 0.625));
     }
 
     #[test]
