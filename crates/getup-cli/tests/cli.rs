@@ -2,6 +2,7 @@
 
 mod common;
 use common::{getup, getup_command, getup_ok, scratch_run};
+use std::path::Path;
 
 #[test]
 fn robots_lists_a1_with_dof_mass_and_observation_size() {
@@ -493,4 +494,40 @@ batch_size = 16
 replay_capacity = 2000
 "#
     )
+}
+
+#[test]
+fn shipped_configs_are_valid_training_settings() {
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    for entry in std::fs::read_dir(&configs).unwrap() {
+        let file = entry.unwrap().path();
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let dir = std::env::temp_dir().join(format!("getup-cfg-{name}-{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        let out = getup(&[
+            "train",
+            "--robot",
+            "b1",
+            "--config",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--episodes",
+            "0",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            file.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // The run's config.toml holds the file's settings.
+        let written = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+        let given: toml::Table = std::fs::read_to_string(&file).unwrap().parse().unwrap();
+        let run: toml::Table = written.parse().unwrap();
+        for (key, value) in given["task"].as_table().unwrap() {
+            assert_eq!(&run["task"][key], value, "{}: {key}", file.display());
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
