@@ -328,6 +328,7 @@ pub fn train(
             );
         }
         wall_offset = extra["wall_seconds"].as_f64().unwrap_or(0.0);
+        restore_kept_starts(&mut learner, &extra)?;
         let saved_episodes = extra["episode"].as_u64().unwrap_or(0) as usize;
         rows = read_curve(&curve_path)?;
         rows.truncate(saved_episodes);
@@ -521,20 +522,45 @@ pub fn train(
     Ok(())
 }
 
-fn save_checkpoint<E: Env>(
-    learner: &mut Learner<E>,
+/// Saves the learner with the run's counters and the failed-from starts each training
+/// environment keeps, so that `--resume` replays them too.
+fn save_checkpoint(
+    learner: &mut Learner<FallRecovery>,
     dir: &Path,
     header: &serde_json::Value,
     episode: usize,
     wall: f64,
 ) -> Result<()> {
+    let kept: Vec<Vec<getup_task::KeptStart>> = learner
+        .envs()
+        .envs()
+        .iter()
+        .map(FallRecovery::kept_starts)
+        .collect();
     learner
         .save(
             dir,
             header.clone(),
-            serde_json::json!({ "episode": episode, "wall_seconds": wall }),
+            serde_json::json!({ "episode": episode, "wall_seconds": wall, "failed_starts": kept }),
         )
         .map_err(anyhow::Error::msg)
+}
+
+/// Gives each training environment back the failed-from starts a checkpoint saved (none in
+/// checkpoints from before the replay, or of runs without it).
+fn restore_kept_starts(
+    learner: &mut Learner<FallRecovery>,
+    extra: &serde_json::Value,
+) -> Result<()> {
+    let Some(saved) = extra.get("failed_starts") else {
+        return Ok(());
+    };
+    let kept: Vec<Vec<getup_task::KeptStart>> =
+        serde_json::from_value(saved.clone()).context("checkpoint: failed_starts")?;
+    for (env, starts) in learner.envs_mut().envs_mut().iter_mut().zip(kept) {
+        env.set_kept_starts(starts);
+    }
+    Ok(())
 }
 
 /// `getup plot --y stood_from`: the key postures a run's policy stood up from, per episode; the

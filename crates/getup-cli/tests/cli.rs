@@ -196,12 +196,22 @@ replay_capacity = 5000
             assert!(c >= v * 8.0 / 10.0 && c <= (v * 8.0 + 2.0) / 10.0, "{line}");
         }
     }
-    // With the failed-start replay on, how many starts the two environments keep (32 each).
+    // With the failed-start replay on, how many starts the two environments keep (32 each),
+    // and the checkpoint (written at the last episode) holds just those, per environment.
     let kept = at("kept_failed_starts");
+    let mut last_kept = 0;
     for line in curve.lines().skip(1) {
-        let k: usize = line.split(',').nth(kept).unwrap().parse().unwrap();
-        assert!(k <= 64, "{line}");
+        last_kept = line.split(',').nth(kept).unwrap().parse().unwrap();
+        assert!(last_kept <= 64, "{line}");
     }
+    let trainer: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("checkpoint/trainer.json")).unwrap(),
+    )
+    .unwrap();
+    let saved = trainer["extra"]["failed_starts"].as_array().unwrap();
+    assert_eq!(saved.len(), 2);
+    let total: usize = saved.iter().map(|e| e.as_array().unwrap().len()).sum();
+    assert_eq!(total, last_kept);
     // Drawn as one bar per posture and episode, by `train` and by `plot --y stood_from`.
     assert!(dir.join("stood-from.png").is_file());
     let png = dir.join("stood.png");

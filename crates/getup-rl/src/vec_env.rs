@@ -67,6 +67,12 @@ impl<E: Env> VecEnv<E> {
         &self.envs
     }
 
+    /// The environments, to change what their later episodes do (the observations of the
+    /// episodes under way are not read again).
+    pub fn envs_mut(&mut self) -> &mut [E] {
+        &mut self.envs
+    }
+
     fn reset_one(&mut self, i: usize) {
         let seed = self.next_seed[i];
         self.next_seed[i] += self.seed_stride;

@@ -39,8 +39,8 @@ pub struct TaskConfig {
     /// pool of `failed_start_pool` (oldest out first); a replayed start that is failed again
     /// goes back for at most `failed_start_tries` replays, one stood up from leaves. Evaluations
     /// of B1 and Jueying Pro failed on the same few random falls again and again (lying on a side
-    /// with the legs up); half-random starts meet such a fall once. 0 (the paper): off. The pool
-    /// starts empty on `--resume`.
+    /// with the legs up); half-random starts meet such a fall once. 0 (the paper): off. Training
+    /// checkpoints keep the pools.
     pub failed_start_replay: f64,
     pub failed_start_pool: usize,
     pub failed_start_tries: usize,

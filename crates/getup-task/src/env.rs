@@ -97,9 +97,9 @@ pub struct FallRecovery {
     episode_start: Option<KeptStart>,
 }
 
-/// A start as `reset` left it, to begin an episode from it again.
-#[derive(Debug, Clone)]
-struct KeptStart {
+/// A start as `reset` left it, to begin an episode from it again (saved in training checkpoints).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct KeptStart {
     state: Box<[f64]>,
     targets: Vec<f64>,
     posture: Option<String>,
@@ -251,6 +251,19 @@ impl FallRecovery {
     /// Failed-from starts waiting for a replay (`TaskConfig::failed_start_replay`).
     pub fn failed_starts_kept(&self) -> usize {
         self.failed_starts.len()
+    }
+
+    /// The failed-from starts waiting for a replay, oldest first (for a checkpoint).
+    pub fn kept_starts(&self) -> Vec<KeptStart> {
+        self.failed_starts.iter().cloned().collect()
+    }
+
+    /// Puts back starts [`Self::kept_starts`] returned (resuming a run), within the pool's size.
+    pub fn set_kept_starts(&mut self, starts: Vec<KeptStart>) {
+        self.failed_starts = starts.into();
+        while self.failed_starts.len() > self.cfg.failed_start_pool {
+            self.failed_starts.pop_front();
+        }
     }
 
     /// How often this episode's start had been begun from before (0: a fresh start).

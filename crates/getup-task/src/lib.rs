@@ -11,5 +11,5 @@ pub mod reward;
 
 pub use action_map::JointActionMap;
 pub use config::TaskConfig;
-pub use env::{FallRecovery, ObsLayout, Push, Status, observation_size};
+pub use env::{FallRecovery, KeptStart, ObsLayout, Push, Status, observation_size};
 pub use init::InitMode;

@@ -314,6 +314,22 @@ fn failed_starts_are_replayed_exactly_until_stood_from_or_out_of_tries() {
     assert_eq!(e.start_replays(), 0);
     assert_ne!(obs, first_obs);
 
+    // Kept starts survive a checkpoint: written out and given to a new environment, the next
+    // reset begins from the very same start.
+    e.reset(5, &mut obs);
+    let (start_obs, start_state) = (obs.clone(), e.world().integration_state());
+    hold(&mut e, steps, &mut obs);
+    let saved = serde_json::to_string(&e.kept_starts()).unwrap();
+    let mut resumed = FallRecovery::new(a1(), task(1.0), InitMode::Rsi).unwrap();
+    resumed.set_kept_starts(serde_json::from_str(&saved).unwrap());
+    assert_eq!(resumed.failed_starts_kept(), 1);
+    resumed.reset(6, &mut obs);
+    assert_eq!(resumed.start_replays(), 1);
+    assert_eq!(
+        (obs.clone(), resumed.world().integration_state()),
+        (start_obs, start_state)
+    );
+
     // A start stood from is not kept; without the replay nothing is.
     let mut standing =
         FallRecovery::new(a1(), task(1.0), InitMode::Posture("standing".into())).unwrap();
