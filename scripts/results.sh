@@ -54,5 +54,5 @@ $getup render --policy "$sl/best" --init posture:half_kneeling --seconds 3 --fps
   --strip "$sl/half-kneeling.png" --strip-frames 5 --width 320 --height 240
 # Every robot's learning curve in one picture (README, "The other robots").
 $getup plot --curves results/a1-ksi results/spotmicro results/b1 results/jueying_pro "$sl" results/valkyrie \
-  --labels "A1" "Spotmicro" "B1 (ksi+rsi, replay, bonus 0.5)" "Jueying Pro (ksi+rsi)" "Sigmaban (reflex)" "Valkyrie" --x minutes \
+  --labels "A1" "Spotmicro" "B1 (ksi+rsi, replay, bonus 0.5)" "Jueying Pro (ksi+rsi, replay, bonus 0.5)" "Sigmaban (reflex)" "Valkyrie" --x minutes \
   --title "deterministic test rollout from the test posture, every robot" --out results/all-robots.png
