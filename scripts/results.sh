@@ -52,6 +52,23 @@ done > "$sl/key-postures.txt"
 $getup plot --curves "$sl" --y stood_from --out "$sl/stood-from.png"
 $getup render --policy "$sl/best" --init posture:half_kneeling --seconds 3 --fps 10 --out runs/sigmaban-half-kneeling.gif \
   --strip "$sl/half-kneeling.png" --strip-frames 5 --width 320 --height 240
+# The quadrupeds with configs/replay-bonus.toml (README, "B1, a third time"): 60 and 200 falls,
+# and the validation curves against the earlier runs.
+for d in results/b1 results/jueying_pro results/a1-replay-bonus results/spotmicro-replay-bonus; do
+  $getup eval --policy "$d/policy" --runs 200 --json "$d/eval-rsi-200.json" | tail -n 1
+done
+for d in results/a1-replay-bonus results/spotmicro-replay-bonus; do
+  $getup eval --policy "$d/policy" --runs 60 --json "$d/eval-rsi-60.json" | tail -n 1
+  $getup eval --policy "$d/last-policy" --runs 60 --json "$d/eval-last-rsi-60.json" | tail -n 1
+  $getup eval --policy "$d/last-policy" --runs 200 --json "$d/eval-last-rsi-200.json" | tail -n 1
+done
+$getup plot --curves results/b1/mix-run results/b1/replay-run results/b1 \
+  --labels "ksi+rsi (before)" "+ failed-start replay" "+ replay + success bonus 0.5" --x episodes \
+  --y validation_success --smooth 20 --title "B1: seeded random falls stood up from (8 per episode)" \
+  --out results/b1/validation.png
+$getup plot --curves results/jueying_pro/mix-run results/jueying_pro \
+  --labels "ksi+rsi (before)" "+ replay + success bonus 0.5" --x episodes --y validation_success --smooth 20 \
+  --title "Jueying Pro: seeded random falls stood up from (8 per episode)" --out results/jueying_pro/validation.png
 # Every robot's learning curve in one picture (README, "The other robots").
 $getup plot --curves results/a1-ksi results/spotmicro results/b1 results/jueying_pro "$sl" results/valkyrie \
   --labels "A1" "Spotmicro" "B1 (ksi+rsi, replay, bonus 0.5)" "Jueying Pro (ksi+rsi, replay, bonus 0.5)" "Sigmaban (reflex)" "Valkyrie" --x minutes \
