@@ -84,12 +84,10 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     if args.inits.is_empty() || args.seeds.is_empty() {
         bail!("give at least one --inits and one --seeds value");
     }
+    let defaults = crate::default_train_config(&args.robot, InitMode::Ksi, 0, false);
     let base: TrainConfig = match &args.config {
-        Some(p) => toml::from_str(
-            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
-        )
-        .with_context(|| format!("{}: not a training config", p.display()))?,
-        None => crate::default_train_config(&args.robot, InitMode::Ksi, 0, false),
+        Some(path) => crate::config_over(defaults, path)?,
+        None => defaults,
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use getup_rl::Env;
 use getup_sim::{Robot, find_robot, list_robots};
 use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 // See the workspace Cargo.toml: burn's per-operation buffers page-fault under glibc's malloc.
@@ -273,18 +273,7 @@ fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
         args.fixed_entropy,
     );
     let mut cfg = match &args.config {
-        // The file's settings over the defaults: it needs to name only what it changes.
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            let file: toml::Table =
-                toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
-            let mut merged = toml::Table::try_from(&defaults)?;
-            overlay(&mut merged, file);
-            toml::Value::Table(merged)
-                .try_into()
-                .with_context(|| format!("{}: not a training config", path.display()))?
-        }
+        Some(path) => config_over(defaults, path)?,
         None => defaults,
     };
     cfg.learner.seed = cfg.seed;
@@ -305,6 +294,20 @@ fn train_config(args: &TrainArgs) -> Result<train::TrainConfig> {
         anyhow::anyhow!("{from}: [sac] {e}")
     })?;
     Ok(cfg)
+}
+
+/// The settings of the TOML file at `path` laid over `defaults`: a file needs to name only what
+/// it changes (`train --config` and `experiment --config` both read files this way).
+pub(crate) fn config_over(defaults: train::TrainConfig, path: &Path) -> Result<train::TrainConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let file: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
+    let mut merged = toml::Table::try_from(&defaults)?;
+    overlay(&mut merged, file);
+    toml::Value::Table(merged)
+        .try_into()
+        .with_context(|| format!("{}: not a training config", path.display()))
 }
 
 /// Writes `over` onto `base`, table by table. A table with a `mode` key (a tagged choice such as

@@ -230,7 +230,10 @@ replay_capacity = 5000
 
 #[test]
 fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
-    let (dir, cfg) = scratch_run("exp", &tiny_a1_config(1));
+    // The file is laid over train's defaults, as `train --config` lays it: what it does not
+    // name (the confirmation falls) keeps train's default.
+    let settings = tiny_a1_config(1).replace("[task]\n", "[task]\nsuccess_bonus = 0.25\n");
+    let (dir, cfg) = scratch_run("exp", &settings);
     let args = [
         "experiment",
         "--robot",
@@ -263,6 +266,8 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
         );
         let cfg = std::fs::read_to_string(dir.join(run).join("config.toml")).unwrap();
         assert!(cfg.contains(&format!("init = \"{}\"", &run[..3])), "{cfg}");
+        assert!(cfg.contains("success_bonus = 0.25"), "{cfg}");
+        assert!(cfg.contains("validation_confirm_falls = 24"), "{cfg}");
     }
     let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
     assert!(
