@@ -4,6 +4,7 @@
 //! processes (even on other machines sharing the folder) split the runs between them by lock
 //! files. The curves are averaged per initialisation with a band of one standard deviation.
 
+use crate::eval::{EvalSetup, evaluate_policies, policy_dir};
 use crate::plot::{Band, band_chart};
 use crate::train::{TrainConfig, read_curve};
 use anyhow::{Context, Result, bail};
@@ -28,6 +29,10 @@ pub struct ExperimentArgs {
     /// Training settings for every run (robot, init and seed are set per run).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Then the success rate of IV.E: each run's `best/` policy from this many seeded falls
+    /// (the same falls for every run; the paper: 6 policies x 10 runs); 0 skips it.
+    #[arg(long, default_value_t = 10)]
+    pub eval_runs: usize,
     /// Runs trained at the same time by this process.
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
@@ -233,5 +238,61 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         args.out.join("curves.png").display(),
         args.out.join("summary.csv").display()
     );
+    if args.eval_runs > 0 {
+        success_rates(args, runs)?;
+    }
+    Ok(())
+}
+
+/// Each init's success rate over its runs' `best/` policies (else `policy/`) and the same seeded
+/// falls, per seed and in all: `success.csv`, and `success.json` with every run.
+fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
+    let setup = EvalSetup {
+        init: InitMode::Rsi,
+        conditions: Default::default(),
+    };
+    let mut csv = String::from("init,seed,successes,runs,success_rate\n");
+    let mut summaries = Vec::new();
+    for init in &args.inits {
+        let trained: Vec<&Run> = runs
+            .iter()
+            .filter(|r| &r.init == init && policy_dir(&r.dir).join("policy.json").is_file())
+            .collect();
+        if trained.is_empty() {
+            continue;
+        }
+        let dirs: Vec<PathBuf> = trained.iter().map(|r| r.dir.clone()).collect();
+        let summary = evaluate_policies(&dirs, args.eval_runs, &setup)?;
+        for run in &trained {
+            let policy = policy_dir(&run.dir).display().to_string();
+            let mine: Vec<_> = summary
+                .results
+                .iter()
+                .filter(|r| r.policy == policy)
+                .collect();
+            let stood = mine.iter().filter(|r| r.success).count();
+            let rate = stood as f64 / mine.len().max(1) as f64;
+            csv += &format!("{init},{},{stood},{},{rate}\n", run.seed, mine.len());
+        }
+        csv += &format!(
+            "{init},all,{},{},{}\n",
+            summary.successes, summary.runs, summary.success_rate
+        );
+        println!(
+            "{init}: {}/{} random falls stood up ({} policies x {} runs, success rate {:.3})",
+            summary.successes,
+            summary.runs,
+            trained.len(),
+            args.eval_runs,
+            summary.success_rate
+        );
+        summaries.push(summary);
+    }
+    std::fs::write(args.out.join("success.csv"), csv)?;
+    std::fs::write(
+        args.out.join("success.json"),
+        serde_json::to_string_pretty(&summaries)?,
+    )?;
+    println!("wrote {}", args.out.join("success.csv").display());
     Ok(())
 }

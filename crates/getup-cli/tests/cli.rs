@@ -247,6 +247,8 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
         "1",
         "--jobs",
         "2",
+        "--eval-runs",
+        "2",
         "--config",
         cfg.to_str().unwrap(),
         "--out",
@@ -275,6 +277,24 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
         "{summary}"
     );
     assert!(dir.join("curves.png").is_file());
+    // The success rate of each init's policies over the same 2 seeded falls: one row per seed and
+    // one for all, which adds them up.
+    let success = std::fs::read_to_string(dir.join("success.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = success
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "{success}");
+    for init in ["ksi", "rsi"] {
+        let seed0 = rows.iter().find(|r| r[0] == init && r[1] == "0").unwrap();
+        let all = rows.iter().find(|r| r[0] == init && r[1] == "all").unwrap();
+        assert_eq!(seed0[3], "2", "{success}");
+        assert_eq!((seed0[2], seed0[3]), (all[2], all[3]), "{success}");
+    }
+    let runs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("success.json")).unwrap()).unwrap();
+    assert_eq!(runs[0]["results"].as_array().unwrap().len(), 2);
     // Run again: nothing left to train.
     let again = getup(&args);
     let text = String::from_utf8_lossy(&again.stdout);
