@@ -33,6 +33,13 @@ pub struct TaskConfig {
     /// range, before settling. 0 (the paper; training's default): the exact posture, the same
     /// start whatever the seed. The test rollout never jitters.
     pub ksi_joint_jitter: f64,
+    /// Beyond the paper: the share of key-posture starts drawn on an edge of the contact
+    /// transitional graph instead of at a posture: base roll/pitch and joints at a uniform point
+    /// between the drawn posture and one of its `transitions` (within KSI-A / KSI-B's set), then
+    /// settled like a posture (named `from~to`). A policy that stands from the edge's top
+    /// meets starts ever nearer its bottom: a reverse curriculum along the graph, for edges that
+    /// training does not cross (Sigmaban's kneeling -> squatting). 0 (the paper): off.
+    pub ksi_edge_blend: f64,
     /// Beyond the paper: the share of training resets that restart from a start the policy
     /// failed from earlier (a failed-start replay). After an episode started by `reset` ends
     /// without success, its start (the simulation state, the PD targets) joins a per-environment
@@ -85,6 +92,7 @@ impl Default for TaskConfig {
             ksi_drop_height: 0.005,
             ksi_settle_seconds: 0.5,
             ksi_joint_jitter: 0.0,
+            ksi_edge_blend: 0.0,
             failed_start_replay: 0.0,
             failed_start_pool: 32,
             failed_start_tries: 3,
@@ -147,6 +155,12 @@ impl TaskConfig {
             return Err(format!(
                 "ksi_joint_jitter ({}) must be >= 0 (rad)",
                 self.ksi_joint_jitter
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.ksi_edge_blend) {
+            return Err(format!(
+                "ksi_edge_blend ({}) must lie in [0, 1] (a share of key-posture starts)",
+                self.ksi_edge_blend
             ));
         }
         if !(0.0..=1.0).contains(&self.failed_start_replay) {

@@ -422,7 +422,35 @@ impl FallRecovery {
     /// Returns false if the simulation went unstable while settling.
     fn place_posture(&mut self, posture_index: usize, rng: Option<&mut ChaCha8Rng>) -> bool {
         let p = &self.world.robot.spec.postures[posture_index];
-        let (roll, pitch, mut joints, name) = (p.roll, p.pitch, p.joints.clone(), p.name.clone());
+        let (roll, pitch, joints, name) = (p.roll, p.pitch, p.joints.clone(), p.name.clone());
+        self.place(roll, pitch, joints, name, rng)
+    }
+
+    /// A start on the graph's edge `from -> to`, a share `t` of the way (see
+    /// `TaskConfig::ksi_edge_blend`).
+    fn place_on_edge(&mut self, from: usize, to: usize, t: f64, rng: &mut ChaCha8Rng) -> bool {
+        let postures = &self.world.robot.spec.postures;
+        let (a, b) = (&postures[from], &postures[to]);
+        let mix = |x: f64, y: f64| x + t * (y - x);
+        let joints = a
+            .joints
+            .iter()
+            .zip(&b.joints)
+            .map(|(&x, &y)| mix(x, y))
+            .collect();
+        let (roll, pitch) = (mix(a.roll, b.roll), mix(a.pitch, b.pitch));
+        let name = format!("{}~{}", a.name, b.name);
+        self.place(roll, pitch, joints, name, Some(rng))
+    }
+
+    fn place(
+        &mut self,
+        roll: f64,
+        pitch: f64,
+        mut joints: Vec<f64>,
+        name: String,
+        rng: Option<&mut ChaCha8Rng>,
+    ) -> bool {
         // No draw at all without jitter, so seeded runs stay as they were.
         let jitter = self.cfg.ksi_joint_jitter;
         if let Some(rng) = rng
@@ -620,7 +648,30 @@ impl Env for FallRecovery {
                     })
                     .collect();
                 let i = candidates[rng.random_range(0..candidates.len())];
-                self.place_posture(i, Some(&mut rng))
+                // No draw without the blend, so seeded runs stay as they were.
+                let blend = self.cfg.ksi_edge_blend;
+                let edge = if blend > 0.0 && rng.random_bool(blend) {
+                    let spec = &self.world.robot.spec;
+                    let ends: Vec<usize> = spec.postures[i]
+                        .transitions
+                        .iter()
+                        .filter_map(|t| spec.postures.iter().position(|q| &q.name == t))
+                        // An ablation's edges stay inside its set; one posture's go anywhere.
+                        .filter(|j| {
+                            matches!(self.init, InitMode::Posture(_)) || candidates.contains(j)
+                        })
+                        .collect();
+                    (!ends.is_empty()).then(|| {
+                        let j = ends[rng.random_range(0..ends.len())];
+                        (j, rng.random_range(0.0..1.0))
+                    })
+                } else {
+                    None
+                };
+                match edge {
+                    Some((j, t)) => self.place_on_edge(i, j, t, &mut rng),
+                    None => self.place_posture(i, Some(&mut rng)),
+                }
             };
             if ok {
                 break;

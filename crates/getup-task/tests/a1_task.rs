@@ -590,3 +590,57 @@ fn a_scheduled_push_gives_its_impulse_only_in_its_window() {
         "no force after the window"
     );
 }
+
+#[test]
+fn edge_blend_starts_lie_on_edges_of_the_graph_between_their_two_postures() {
+    let task = |blend: f64| TaskConfig {
+        ksi_edge_blend: blend,
+        ..TaskConfig::default()
+    };
+    let robot = a1();
+    let spec = &robot.spec;
+    let mut e = FallRecovery::new(robot.clone(), task(1.0), InitMode::Ksi).unwrap();
+    let mut obs = vec![0.0f32; e.obs_dim()];
+    let (mut edges, mut moved) = (std::collections::BTreeSet::new(), 0);
+    for seed in 0..12 {
+        e.reset(seed, &mut obs);
+        let name = e.start_posture().unwrap().to_string();
+        let (from, to) = name.split_once('~').expect("an edge start");
+        let (a, b) = (spec.posture(from).unwrap(), spec.posture(to).unwrap());
+        assert!(a.transitions.iter().any(|t| t == to), "{name}");
+        // The PD targets are one point of the segment between the two postures' joints.
+        let t = e
+            .pd_targets()
+            .iter()
+            .zip(a.joints.iter().zip(&b.joints))
+            .filter(|(_, (x, y))| (*y - *x).abs() > 0.1)
+            .map(|(q, (x, y))| (q - x) / (y - x))
+            .collect::<Vec<f64>>();
+        for (q, (x, y)) in e.pd_targets().iter().zip(a.joints.iter().zip(&b.joints)) {
+            assert!(*q >= x.min(*y) - 1e-9 && *q <= x.max(*y) + 1e-9, "{name}");
+        }
+        // (Some edges turn the base only, with joints alike at both ends.)
+        if !t.is_empty() {
+            assert!(t.iter().all(|s| (s - t[0]).abs() < 1e-9), "{name}: {t:?}");
+            assert!(t[0] > 0.0 && t[0] < 1.0, "{name}: {t:?}");
+            moved += 1;
+        }
+        edges.insert(name);
+    }
+    assert!(edges.len() > 3 && moved > 3, "{edges:?}");
+    // KSI-B leaves standing out: no edge leads there either.
+    let mut b = FallRecovery::new(robot.clone(), task(1.0), InitMode::KsiB).unwrap();
+    for seed in 0..12 {
+        b.reset(seed, &mut obs);
+        let name = b.start_posture().unwrap();
+        assert!(
+            !name.contains("standing") && !name.contains("sitting"),
+            "{name}"
+        );
+    }
+    // Off: every start is a posture itself, the same as before the blend existed.
+    let mut off = FallRecovery::new(robot.clone(), task(0.0), InitMode::Ksi).unwrap();
+    off.reset(3, &mut obs);
+    assert!(spec.posture(off.start_posture().unwrap()).is_some());
+    assert!(task(1.5).check().is_err());
+}
