@@ -311,6 +311,7 @@ pub fn end_to_end(budget_minutes: f64) -> Result<()> {
         &out,
         crate::train::Budget::Minutes(budget_minutes),
         false,
+        None,
         true,
     );
     let rows = trained.and_then(|()| crate::train::read_curve(&out.join("curve.csv")));

@@ -213,7 +213,8 @@ struct TrainArgs {
     /// Stop after this many minutes (checked after each episode).
     #[arg(long)]
     minutes: Option<f64>,
-    /// Continue the run in --out from its last checkpoint (its config.toml is used).
+    /// Continue the run in --out from its last checkpoint (its config.toml is used; with --config,
+    /// that file's task, init and validation settings from the next episode on).
     #[arg(long)]
     resume: bool,
     /// Stop at the first successful deterministic test rollout (the end-to-end benchmark:
@@ -500,7 +501,15 @@ fn main() -> Result<()> {
                 (None, Some(m)) => train::Budget::Minutes(m),
                 (None, None) => train::Budget::Minutes(30.0),
             };
-            train::train(cfg, &args.out, budget, args.resume, args.until_stands)
+            let changes = args.config.as_deref().filter(|_| args.resume);
+            train::train(
+                cfg,
+                &args.out,
+                budget,
+                args.resume,
+                changes,
+                args.until_stands,
+            )
         }
     }
 }

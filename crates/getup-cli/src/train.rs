@@ -261,21 +261,85 @@ pub fn plot_postures(
     )
 }
 
+/// Settings a resumed run may not change: the learner's saved state was built for them.
+const FIXED_ON_RESUME: [&str; 4] = ["robot", "seed", "learner", "sac"];
+
+/// The run's settings with `changes` (a TOML file, as `--config` takes) laid over them, for a
+/// resumed run that goes on with other settings; refuses a change the checkpoint cannot follow.
+fn changed_config(run: &TrainConfig, changes: &Path) -> Result<TrainConfig> {
+    let changed = crate::config_over(run.clone(), changes)?;
+    let (before, after) = (
+        toml::Table::try_from(run)?,
+        toml::Table::try_from(&changed)?,
+    );
+    for key in FIXED_ON_RESUME {
+        if before.get(key) != after.get(key) {
+            bail!(
+                "{}: `{key}` cannot change when a run resumes (its checkpoint was made for it); \
+                 only the task, init and validation settings can",
+                changes.display()
+            );
+        }
+    }
+    Ok(changed)
+}
+
+/// What differs between two configs, as `key: old -> new` lines (nested keys dotted).
+fn config_changes(before: &TrainConfig, after: &TrainConfig) -> Result<Vec<String>> {
+    fn walk(prefix: &str, a: &toml::Table, b: &toml::Table, out: &mut Vec<String>) {
+        for (key, new) in b {
+            let name = format!("{prefix}{key}");
+            match (a.get(key), new) {
+                (Some(toml::Value::Table(x)), toml::Value::Table(y)) => {
+                    walk(&format!("{name}."), x, y, out)
+                }
+                (old, new) if old != Some(new) => out.push(format!(
+                    "{name}: {} -> {new}",
+                    old.map_or("(unset)".to_string(), |v| v.to_string())
+                )),
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(
+        "",
+        &toml::Table::try_from(before)?,
+        &toml::Table::try_from(after)?,
+        &mut out,
+    );
+    Ok(out)
+}
+
+/// Trains into `out`. With `resume`, continues the run there; `changes` (resume only) then
+/// changes its task, init or validation settings from this episode on, keeping the old
+/// settings as `config-to-episode-<n>.toml`.
 pub fn train(
     cfg: TrainConfig,
     out: &Path,
     budget: Budget,
     resume: bool,
+    changes: Option<&Path>,
     until_stands: bool,
 ) -> Result<()> {
     let ckpt = out.join("checkpoint");
     let config_path = out.join("config.toml");
     let curve_path = out.join("curve.csv");
+    // On resume with changes: the settings the checkpoint was made with.
+    let mut saved_cfg = None;
     let cfg = if resume {
         if !ckpt.is_dir() {
             bail!("{}: no checkpoint to resume from", ckpt.display());
         }
-        let cfg = read_run_config(&config_path)?;
+        let run = read_run_config(&config_path)?;
+        let cfg = match changes {
+            Some(file) => {
+                let changed = changed_config(&run, file)?;
+                saved_cfg = Some(run);
+                changed
+            }
+            None => run,
+        };
         cfg.sac
             .check()
             .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", config_path.display()))?;
@@ -321,15 +385,36 @@ pub fn train(
     let mut wall_offset = 0.0;
     if resume {
         let (task, extra) = learner.resume(&ckpt).map_err(anyhow::Error::msg)?;
-        if !same_task(&task, &cfg) {
+        let saved_episodes = extra["episode"].as_u64().unwrap_or(0) as usize;
+        // A change of settings is written to config.toml before the next checkpoint: if that
+        // checkpoint never came, the kept earlier settings are the checkpoint's.
+        let kept = out.join(format!("config-to-episode-{saved_episodes}.toml"));
+        let kept_cfg = kept.is_file().then(|| read_run_config(&kept)).transpose()?;
+        let made_with = saved_cfg.as_ref().unwrap_or(&cfg);
+        if !same_task(&task, made_with) && !kept_cfg.as_ref().is_some_and(|c| same_task(&task, c)) {
             bail!(
-                "{}: checkpoint was made for another robot or task: {task}",
+                "{}: checkpoint was made for another robot or task (to go on with other \
+                 settings, leave config.toml as it was and pass the changes with --config): {task}",
                 ckpt.display()
             );
         }
         wall_offset = extra["wall_seconds"].as_f64().unwrap_or(0.0);
         restore_kept_starts(&mut learner, &extra)?;
-        let saved_episodes = extra["episode"].as_u64().unwrap_or(0) as usize;
+        if let Some(run) = &saved_cfg {
+            let before = kept_cfg.as_ref().unwrap_or(run);
+            if kept_cfg.is_none() {
+                std::fs::write(&kept, toml::to_string_pretty(before)?)
+                    .with_context(|| format!("writing {}", kept.display()))?;
+            }
+            let tmp = config_path.with_extension("toml.tmp");
+            std::fs::write(&tmp, toml::to_string_pretty(&cfg)?)
+                .and_then(|()| std::fs::rename(&tmp, &config_path))
+                .with_context(|| format!("writing {}", config_path.display()))?;
+            for line in config_changes(before, &cfg)? {
+                eprintln!("from episode {}: {line}", saved_episodes + 1);
+            }
+            eprintln!("earlier settings kept in {}", kept.display());
+        }
         rows = read_curve(&curve_path)?;
         rows.truncate(saved_episodes);
         eprintln!(

@@ -566,3 +566,95 @@ fn shipped_configs_are_valid_training_settings() {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+#[test]
+fn a_resumed_run_goes_on_with_changed_task_settings_and_keeps_the_earlier_ones() {
+    let (dir, cfg) = scratch_run("retask", &tiny_a1_config(1));
+    let d = dir.to_str().unwrap();
+    let train = |extra: &[&str]| {
+        let mut args = vec!["train", "--out", d];
+        args.extend_from_slice(extra);
+        getup(&args)
+    };
+    let first = train(&["--config", cfg.to_str().unwrap(), "--episodes", "1"]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let changes = dir.with_extension("changes.toml");
+    let write_changes = |text: &str| std::fs::write(&changes, text).unwrap();
+    let c = changes.to_str().unwrap();
+
+    // The learner's state was built for its networks: those cannot change.
+    write_changes("[sac]\nhidden = [32, 32]\n");
+    let refused = train(&["--resume", "--config", c, "--episodes", "2"]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("`sac` cannot change"),
+        "{err}"
+    );
+    assert!(err.contains(c), "names the file: {err}");
+
+    // The task can: from episode 2 on, with the earlier settings kept beside it.
+    let checkpoint_at_1 = dir.with_extension("ckpt1");
+    copy_dir(&dir.join("checkpoint"), &checkpoint_at_1);
+    write_changes("[task]\nsuccess_bonus = 0.5\n");
+    let changed = train(&["--resume", "--config", c, "--episodes", "2"]);
+    let err = String::from_utf8_lossy(&changed.stderr);
+    assert!(changed.status.success(), "{err}");
+    assert!(
+        err.contains("from episode 2: task.success_bonus: 0.0 -> 0.5"),
+        "{err}"
+    );
+    let now = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    let before = std::fs::read_to_string(dir.join("config-to-episode-1.toml")).unwrap();
+    assert!(now.contains("success_bonus = 0.5") && before.contains("success_bonus = 0.0"));
+    // Its checkpoints carry the new task: a plain resume goes on.
+    let plain = train(&["--resume", "--episodes", "3"]);
+    assert!(
+        plain.status.success(),
+        "{}",
+        String::from_utf8_lossy(&plain.stderr)
+    );
+
+    // Had the run stopped before its first checkpoint with the change, the checkpoint is the
+    // earlier settings' and config.toml the new: the kept file vouches for it.
+    std::fs::remove_dir_all(dir.join("checkpoint")).unwrap();
+    copy_dir(&checkpoint_at_1, &dir.join("checkpoint"));
+    let after_crash = train(&["--resume", "--episodes", "2"]);
+    let err = String::from_utf8_lossy(&after_crash.stderr);
+    assert!(after_crash.status.success(), "{err}");
+    assert!(err.contains("at episode 1,"), "{err}");
+    // A hand edit of config.toml is not a change the checkpoint knows of.
+    std::fs::write(
+        dir.join("config.toml"),
+        now.replace("success_bonus = 0.5", "success_bonus = 0.7"),
+    )
+    .unwrap();
+    let edited = train(&["--resume", "--episodes", "4"]);
+    let err = String::from_utf8_lossy(&edited.stderr);
+    assert!(
+        !edited.status.success() && err.contains("--config"),
+        "{err}"
+    );
+    for p in [&dir, &checkpoint_at_1] {
+        std::fs::remove_dir_all(p).ok();
+    }
+    for f in [&cfg, &changes] {
+        std::fs::remove_file(f).ok();
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let target = to.join(path.file_name().unwrap());
+        if path.is_dir() {
+            copy_dir(&path, &target);
+        } else {
+            std::fs::copy(&path, &target).unwrap();
+        }
+    }
+}
