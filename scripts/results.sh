@@ -73,3 +73,9 @@ $getup plot --curves results/jueying_pro/mix-run results/jueying_pro \
 $getup plot --curves results/a1-ksi results/spotmicro results/b1 results/jueying_pro "$sl" results/valkyrie \
   --labels "A1" "Spotmicro" "B1 (ksi+rsi, replay, bonus 0.5)" "Jueying Pro (ksi+rsi, replay, bonus 0.5)" "Sigmaban (reflex)" "Valkyrie" --x minutes \
   --title "deterministic test rollout from the test posture, every robot" --out results/all-robots.png
+# Six Spotmicro policies (README, "Six Spotmicro policies"): seed 0 is results/spotmicro-replay-bonus,
+# seeds 1-5 from `getup experiment ... --out runs/spot-seeds`, their best/ kept here.
+ss=results/spotmicro-seeds
+six="results/spotmicro-replay-bonus/policy $(for s in 1 2 3 4 5; do echo "$ss/best-seed$s"; done)"
+# shellcheck disable=SC2086
+$getup eval --policy $six --runs 60 --json "$ss/eval-best-rsi-60x6.json" | tail -n 1
