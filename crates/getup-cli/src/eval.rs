@@ -167,8 +167,10 @@ pub const POSTURE_JITTER: f64 = 0.05;
 /// key-posture starts are jittered.
 pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     let mut task = policy_task.clone();
-    // Evaluation starts are its own seeded falls, never the training's kept failures.
+    // Evaluation starts are its own seeded falls and the postures asked for, never the
+    // training's kept failures or points between postures.
     task.failed_start_replay = 0.0;
+    task.ksi_edge_blend = 0.0;
     if *init == InitMode::Rsi {
         task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
     } else {
@@ -325,4 +327,27 @@ fn run_episode(
         standing_at_push,
         fell_after_push: standing_at_push.map(|up| up && fell),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluation_starts_are_its_own_whatever_the_training_drew() {
+        let trained = TaskConfig {
+            failed_start_replay: 0.25,
+            ksi_edge_blend: 0.5,
+            ..TaskConfig::default()
+        };
+        let falls = eval_task(&trained, &InitMode::Rsi);
+        assert_eq!(
+            (falls.failed_start_replay, falls.ksi_edge_blend),
+            (0.0, 0.0)
+        );
+        assert_eq!(falls.rsi_settle_seconds, FALLEN_SETTLE_SECONDS);
+        let posture = eval_task(&trained, &InitMode::Posture("kneeling".into()));
+        assert_eq!(posture.ksi_edge_blend, 0.0);
+        assert_eq!(posture.ksi_joint_jitter, POSTURE_JITTER);
+    }
 }
