@@ -603,6 +603,37 @@ impl FallRecovery {
         self.start_episode(obs);
         Ok(())
     }
+
+    /// Starts an episode a share `t` of the way from posture `from` to posture `to` (as
+    /// `ksi_edge_blend` draws them, joints jittered by `ksi_joint_jitter` from `seed`): how far
+    /// along an edge of the graph a policy stands up from.
+    pub fn reset_on_edge(
+        &mut self,
+        from: &str,
+        to: &str,
+        t: f64,
+        seed: u64,
+        obs: &mut [f32],
+    ) -> Result<(), String> {
+        let spec = &self.world.robot.spec;
+        let index = |name: &str| {
+            spec.postures
+                .iter()
+                .position(|p| p.name == name)
+                .ok_or_else(|| format!("robot `{}` has no posture `{name}`", spec.name))
+        };
+        let (i, j) = (index(from)?, index(to)?);
+        if !(0.0..=1.0).contains(&t) {
+            return Err(format!("edge share {t} must lie in [0, 1]"));
+        }
+        self.episode_start = None;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        if !self.place_on_edge(i, j, t, &mut rng) {
+            return Err(format!("{from}~{to} at {t} is unstable in simulation"));
+        }
+        self.start_episode(obs);
+        Ok(())
+    }
 }
 
 impl Env for FallRecovery {

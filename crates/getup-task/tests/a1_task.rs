@@ -638,6 +638,27 @@ fn edge_blend_starts_lie_on_edges_of_the_graph_between_their_two_postures() {
             "{name}"
         );
     }
+    // A chosen point of an edge: its ends are the postures, halfway is the mean of the two.
+    let (a, b) = (
+        spec.posture("prone").unwrap(),
+        spec.posture("standing").unwrap(),
+    );
+    for (t, want) in [(0.0, 0.0), (0.5, 0.5), (1.0, 1.0)] {
+        e.reset_on_edge("prone", "standing", t, 7, &mut obs)
+            .unwrap();
+        assert_eq!(e.start_posture(), Some("prone~standing"));
+        for (q, (x, y)) in e.pd_targets().iter().zip(a.joints.iter().zip(&b.joints)) {
+            assert!((q - (x + want * (y - x))).abs() < 1e-12, "t {t}");
+        }
+    }
+    assert!(
+        e.reset_on_edge("prone", "flying", 0.5, 0, &mut obs)
+            .is_err()
+    );
+    assert!(
+        e.reset_on_edge("prone", "standing", 1.5, 0, &mut obs)
+            .is_err()
+    );
     // Off: every start is a posture itself, the same as before the blend existed.
     let mut off = FallRecovery::new(robot.clone(), task(0.0), InitMode::Ksi).unwrap();
     off.reset(3, &mut obs);
