@@ -79,3 +79,5 @@ ss=results/spotmicro-seeds
 six="results/spotmicro-replay-bonus/policy $(for s in 1 2 3 4 5; do echo "$ss/best-seed$s"; done)"
 # shellcheck disable=SC2086
 $getup eval --policy $six --runs 60 --json "$ss/eval-best-rsi-60x6.json" | tail -n 1
+# A1's second seed (README, after "Six Spotmicro policies").
+$getup eval --policy results/a1-seed1/best --runs 200 --json results/a1-seed1/eval-best-rsi-200.json | tail -n 1
