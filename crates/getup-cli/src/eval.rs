@@ -159,9 +159,7 @@ pub fn policy_env(policy: &Path, init: &InitMode) -> Result<PolicyEnv> {
     })
 }
 
-/// Key-posture starts in evaluation: every joint off its posture by up to this much (rad), seeded
-/// per run, so that ten runs from a posture are ten starts, not one start ten times.
-pub const POSTURE_JITTER: f64 = 0.05;
+pub use getup_task::POSTURE_JITTER;
 
 /// The task a policy was trained on, set up for evaluation from `init`: RSI starts settle first,
 /// key-posture starts are jittered.

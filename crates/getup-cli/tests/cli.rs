@@ -576,12 +576,15 @@ fn a_resumed_run_goes_on_with_changed_task_settings_and_keeps_the_earlier_ones()
         args.extend_from_slice(extra);
         getup(&args)
     };
-    let first = train(&["--config", cfg.to_str().unwrap(), "--episodes", "1"]);
-    assert!(
-        first.status.success(),
-        "{}",
-        String::from_utf8_lossy(&first.stderr)
-    );
+    getup_ok(&[
+        "train",
+        "--out",
+        d,
+        "--config",
+        cfg.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ]);
     let changes = dir.with_extension("changes.toml");
     let write_changes = |text: &str| std::fs::write(&changes, text).unwrap();
     let c = changes.to_str().unwrap();
@@ -611,12 +614,7 @@ fn a_resumed_run_goes_on_with_changed_task_settings_and_keeps_the_earlier_ones()
     let before = std::fs::read_to_string(dir.join("config-to-episode-1.toml")).unwrap();
     assert!(now.contains("success_bonus = 0.5") && before.contains("success_bonus = 0.0"));
     // Its checkpoints carry the new task: a plain resume goes on.
-    let plain = train(&["--resume", "--episodes", "3"]);
-    assert!(
-        plain.status.success(),
-        "{}",
-        String::from_utf8_lossy(&plain.stderr)
-    );
+    getup_ok(&["train", "--out", d, "--resume", "--episodes", "3"]);
 
     // Had the run stopped before its first checkpoint with the change, the checkpoint is the
     // earlier settings' and config.toml the new: the kept file vouches for it.

@@ -6,7 +6,7 @@
 //! edge-blend curriculum on Sigmaban's kneeling -> squatting (docs/humanoids.md, run 11).
 use getup_rl::{Env, Policy};
 use getup_sim::Robot;
-use getup_task::{FallRecovery, InitMode, TaskConfig};
+use getup_task::{FallRecovery, InitMode, POSTURE_JITTER, TaskConfig};
 use std::sync::Arc;
 
 fn main() {
@@ -17,7 +17,7 @@ fn main() {
     let (from, to) = (&args[2], &args[3]);
     let runs: u64 = args[4].parse().expect(usage);
     let task = TaskConfig {
-        ksi_joint_jitter: 0.05, // as `getup eval` (its POSTURE_JITTER)
+        ksi_joint_jitter: POSTURE_JITTER,
         ..TaskConfig::default()
     };
     let mut env = FallRecovery::new(robot, task, InitMode::Posture(from.clone())).unwrap();

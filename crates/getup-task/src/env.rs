@@ -581,10 +581,9 @@ impl FallRecovery {
         }
     }
 
-    /// Starts an episode from the given key posture (used by tests, the test rollout, eval).
-    pub fn reset_to_posture(&mut self, name: &str, obs: &mut [f32]) -> Result<(), String> {
-        let i = self
-            .world
+    /// Where the key posture `name` stands in the spec's list.
+    fn posture_index(&self, name: &str) -> Result<usize, String> {
+        self.world
             .robot
             .spec
             .postures
@@ -595,7 +594,12 @@ impl FallRecovery {
                     "robot `{}` has no posture `{name}`",
                     self.world.robot.name()
                 )
-            })?;
+            })
+    }
+
+    /// Starts an episode from the given key posture (used by tests, the test rollout, eval).
+    pub fn reset_to_posture(&mut self, name: &str, obs: &mut [f32]) -> Result<(), String> {
+        let i = self.posture_index(name)?;
         self.episode_start = None;
         if !self.place_posture(i, None) {
             return Err(format!("posture `{name}` is unstable in simulation"));
@@ -615,14 +619,7 @@ impl FallRecovery {
         seed: u64,
         obs: &mut [f32],
     ) -> Result<(), String> {
-        let spec = &self.world.robot.spec;
-        let index = |name: &str| {
-            spec.postures
-                .iter()
-                .position(|p| p.name == name)
-                .ok_or_else(|| format!("robot `{}` has no posture `{name}`", spec.name))
-        };
-        let (i, j) = (index(from)?, index(to)?);
+        let (i, j) = (self.posture_index(from)?, self.posture_index(to)?);
         if !(0.0..=1.0).contains(&t) {
             return Err(format!("edge share {t} must lie in [0, 1]"));
         }
@@ -668,15 +665,7 @@ impl Env for FallRecovery {
                     .init
                     .postures(&self.world.robot.spec)
                     .iter()
-                    .map(|p| {
-                        self.world
-                            .robot
-                            .spec
-                            .postures
-                            .iter()
-                            .position(|q| q.name == p.name)
-                            .unwrap()
-                    })
+                    .map(|p| self.posture_index(&p.name).expect("a posture of the spec"))
                     .collect();
                 let i = candidates[rng.random_range(0..candidates.len())];
                 // No draw without the blend, so seeded runs stay as they were.
@@ -686,7 +675,7 @@ impl Env for FallRecovery {
                     let ends: Vec<usize> = spec.postures[i]
                         .transitions
                         .iter()
-                        .filter_map(|t| spec.postures.iter().position(|q| &q.name == t))
+                        .filter_map(|t| self.posture_index(t).ok())
                         // An ablation's edges stay inside its set; one posture's go anywhere.
                         .filter(|j| {
                             matches!(self.init, InitMode::Posture(_)) || candidates.contains(j)

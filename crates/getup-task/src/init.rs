@@ -6,6 +6,11 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
+/// Key-posture starts in evaluation (`getup eval`, the edge probe): every joint off its posture by
+/// up to this much (rad), seeded per run, so that ten runs from a posture are ten starts, not one
+/// start ten times.
+pub const POSTURE_JITTER: f64 = 0.05;
+
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum InitMode {

@@ -12,4 +12,4 @@ pub mod reward;
 pub use action_map::JointActionMap;
 pub use config::TaskConfig;
 pub use env::{FallRecovery, KeptStart, ObsLayout, Push, Status, observation_size};
-pub use init::InitMode;
+pub use init::{InitMode, POSTURE_JITTER};
