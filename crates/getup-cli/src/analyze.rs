@@ -24,6 +24,8 @@ struct Recording {
     contacts: Vec<Vec<bool>>,
     peaks: RunPeaks,
     success: bool,
+    on_all_feet: bool,
+    unstable: bool,
 }
 
 #[derive(Serialize)]
@@ -31,6 +33,10 @@ struct RunSummary {
     start_seed: u64,
     start: String,
     success: bool,
+    /// The stance test too (every foot down, near standing, still over the last 2 s).
+    on_all_feet: bool,
+    /// The simulation blew up: the run was ended and left out of the feasibility table.
+    unstable: bool,
     phases: Phases,
 }
 
@@ -89,6 +95,8 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
             start_seed: EVAL_SEED_BASE + i as u64,
             start: r.start.clone(),
             success: r.success,
+            on_all_feet: r.on_all_feet,
+            unstable: r.unstable,
             phases: detect_phases(
                 &r.times,
                 &r.orientation_error,
@@ -154,9 +162,29 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
     let names: Vec<String> = spec.joints.iter().map(|j| j.name.clone()).collect();
     let torque_limits: Vec<f64> = spec.joints.iter().map(|j| j.torque_limit).collect();
     let velocity_limits: Vec<f64> = spec.joints.iter().map(|j| j.velocity_limit).collect();
-    let peaks: Vec<RunPeaks> = recordings.iter().map(|r| r.peaks.clone()).collect();
+    let unstable: Vec<String> = summaries
+        .iter()
+        .filter(|r| r.unstable)
+        .map(|r| r.start_seed.to_string())
+        .collect();
+    if !unstable.is_empty() {
+        eprintln!(
+            "analyze: {} of {runs} runs went unstable in simulation (starts {}): ended there and \
+             left out of the feasibility table",
+            unstable.len(),
+            unstable.join(", ")
+        );
+    }
+    let peaks: Vec<RunPeaks> = recordings
+        .iter()
+        .filter(|r| !r.unstable)
+        .map(|r| r.peaks.clone())
+        .collect();
+    if peaks.is_empty() {
+        anyhow::bail!("analyze: every run went unstable in simulation; no feasibility table");
+    }
     let rows = feasibility(&names, &torque_limits, &velocity_limits, &peaks);
-    let md = feasibility_markdown(&spec.name, &rows, runs);
+    let md = feasibility_markdown(&spec.name, &rows, peaks.len());
     std::fs::write(out.join("feasibility.md"), &md)?;
     let mut w = csv::Writer::from_path(out.join("feasibility.csv"))?;
     for r in &rows {
@@ -204,6 +232,8 @@ fn record(env: &mut FallRecovery, policy: &mut Policy, seed: u64, bodies: &[usiz
         contacts: Vec::new(),
         peaks: RunPeaks::new(dof),
         success: false,
+        on_all_feet: false,
+        unstable: false,
     };
     let mut velocity = vec![0.0; dof];
     for k in 0.. {
@@ -222,6 +252,8 @@ fn record(env: &mut FallRecovery, policy: &mut Policy, seed: u64, bodies: &[usiz
         r.contacts.push(bodies.iter().map(|&b| c[b]).collect());
         if s.done() {
             r.success = s.success && !s.unstable;
+            r.on_all_feet = r.success && env.stance_held();
+            r.unstable = s.unstable;
             break;
         }
     }

@@ -313,6 +313,7 @@ pub fn end_to_end(budget_minutes: f64) -> Result<()> {
         false,
         None,
         true,
+        false,
     );
     let rows = trained.and_then(|()| crate::train::read_curve(&out.join("curve.csv")));
     std::fs::remove_dir_all(&out).ok();

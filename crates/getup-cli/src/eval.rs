@@ -34,6 +34,18 @@ pub struct RunResult {
     pub start_seed: u64,
     pub start: String,
     pub success: bool,
+    /// The stance test (`getup_task::stance`): every foot down, near the standing posture and
+    /// still at every step of the episode's last 2 s.
+    pub on_all_feet: bool,
+    /// The simulation blew up (MuJoCo's accelerations or a non-finite state): the run was
+    /// ended there and counts as a failure.
+    pub unstable: bool,
+    /// What the stance test saw in the last state (joint offsets from standing, speeds).
+    pub last_state: getup_task::stance::StanceInputs,
+    /// Joint angles in the last state (rad, spec joint order).
+    pub last_joints: Vec<f64>,
+    /// The run's domain randomisation draw (`--randomize`).
+    pub randomization: Option<getup_task::randomize::Draw>,
     /// Seconds until the success criterion first held (None if never).
     pub first_success_s: Option<f64>,
     pub final_height: f64,
@@ -52,6 +64,10 @@ pub struct EvalSummary {
     pub runs: usize,
     pub successes: usize,
     pub success_rate: f64,
+    /// Runs that passed the stance test as well.
+    pub on_all_feet: usize,
+    /// Runs whose simulation blew up (ended there, counted as failures).
+    pub unstable: usize,
     pub mean_first_success_s: Option<f64>,
     /// With a push: the share of runs standing at the push that fell.
     pub fall_rate: Option<f64>,
@@ -91,6 +107,9 @@ pub fn by_start(results: &[RunResult]) -> Vec<(String, usize, usize)> {
 pub struct EvalSetup {
     pub init: InitMode,
     pub conditions: Conditions,
+    /// Domain randomisation of every run (`--randomize`); None: the nominal robot, whatever
+    /// the policy was trained with.
+    pub randomize: Option<getup_task::randomize::Randomize>,
 }
 
 /// A policy folder with the robot and task settings its header records.
@@ -169,6 +188,7 @@ pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     // training's kept failures or points between postures.
     task.failed_start_replay = 0.0;
     task.ksi_edge_blend = 0.0;
+    task.randomize = Default::default();
     if *init == InitMode::Rsi {
         task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
     } else {
@@ -232,6 +252,8 @@ pub fn evaluate_policies(
         all.extend(r?);
     }
     let successes = all.iter().filter(|r| r.success).count();
+    let on_all_feet = all.iter().filter(|r| r.on_all_feet).count();
+    let unstable = all.iter().filter(|r| r.unstable).count();
     let firsts: Vec<f64> = all.iter().filter_map(|r| r.first_success_s).collect();
     let up: Vec<&RunResult> = all
         .iter()
@@ -250,6 +272,8 @@ pub fn evaluate_policies(
         runs: all.len(),
         successes,
         success_rate: successes as f64 / all.len().max(1) as f64,
+        on_all_feet,
+        unstable,
         mean_first_success_s: (!firsts.is_empty())
             .then(|| firsts.iter().sum::<f64>() / firsts.len() as f64),
         fall_rate,
@@ -276,7 +300,10 @@ fn run_episode(
     setup: &EvalSetup,
 ) -> Result<RunResult> {
     let robot = robot_for_run(flat, &setup.conditions, seed)?;
-    let task = eval_task(&info.task, &setup.init);
+    let mut task = eval_task(&info.task, &setup.init);
+    if let Some(r) = &setup.randomize {
+        task.randomize = r.clone();
+    }
     let mut env = FallRecovery::new(robot.clone(), task.clone(), setup.init.clone())
         .map_err(anyhow::Error::msg)?;
     let mut policy = Policy::load(&info.path, Some((env.obs_dim(), env.act_dim())))
@@ -319,6 +346,15 @@ fn run_episode(
         start_seed: seed,
         start,
         success: last.success && !last.unstable,
+        on_all_feet: last.success && !last.unstable && env.stance_held(),
+        unstable: last.unstable,
+        last_state: env.stance_inputs(),
+        randomization: env.randomization().cloned(),
+        last_joints: {
+            let mut q = vec![0.0; env.robot().dof()];
+            env.world().joint_positions(&mut q);
+            q
+        },
         first_success_s: first,
         final_height: env.status().base_height,
         episode_return: ret,

@@ -24,7 +24,7 @@ pub struct ExperimentArgs {
     #[arg(long, num_args = 1.., default_values_t = vec![0, 1, 2, 3, 4, 5])]
     pub seeds: Vec<u64>,
     /// Training episodes per run.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::numbers::count)]
     pub episodes: usize,
     /// Training settings for every run (robot, init and seed are set per run).
     #[arg(long)]
@@ -34,7 +34,7 @@ pub struct ExperimentArgs {
     #[arg(long, default_value_t = 10)]
     pub eval_runs: usize,
     /// Runs trained at the same time by this process.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = crate::numbers::count)]
     pub jobs: usize,
     #[arg(long)]
     pub out: PathBuf,
@@ -250,6 +250,7 @@ fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
     let setup = EvalSetup {
         init: InitMode::Rsi,
         conditions: Default::default(),
+        randomize: None,
     };
     let mut csv = String::from("init,seed,successes,runs,success_rate\n");
     let mut summaries = Vec::new();

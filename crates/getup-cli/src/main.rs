@@ -16,10 +16,13 @@ mod analyze;
 mod bench;
 mod eval;
 mod experiment;
+mod numbers;
 mod plot;
 #[cfg(feature = "render")]
 mod render;
 mod robustness;
+mod run_folder;
+mod soak;
 mod train;
 #[cfg(feature = "viewer")]
 mod view;
@@ -44,14 +47,14 @@ enum Command {
     Rollout {
         #[command(flatten)]
         start: StartArgs,
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, value_parser = numbers::count_u64)]
         episodes: u64,
         /// Hold this key posture's joint angles instead of the start posture.
         #[arg(long)]
         hold: Option<String>,
         /// Add Gaussian noise of this standard deviation to the held action before the tanh
         /// squash, as SAC explores: how robust a posture is to exploration.
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, default_value_t = 0.0, value_parser = numbers::non_negative)]
         noise: f64,
         /// Task settings as TOML (the [task] table of a run's config.toml).
         #[arg(long)]
@@ -96,11 +99,11 @@ enum Command {
         #[arg(long, default_values_t = vec!["a1".to_string()], num_args = 1..)]
         robots: Vec<String>,
         /// Seconds per measurement.
-        #[arg(long, default_value_t = 3.0)]
+        #[arg(long, default_value_t = 3.0, value_parser = numbers::positive)]
         seconds: f64,
         /// Also the end-to-end figure: train A1 (KSI, seed 0, the defaults) until its first
         /// successful test rollout, within this many minutes, and report the wall-clock.
-        #[arg(long, value_name = "MINUTES")]
+        #[arg(long, value_name = "MINUTES", value_parser = numbers::positive)]
         end_to_end: Option<f64>,
     },
     /// Render every key posture of a robot, settled, side by side in one PNG.
@@ -121,23 +124,27 @@ enum Command {
         #[arg(long, required = true, num_args = 1..)]
         policy: Vec<PathBuf>,
         /// Runs per policy, each from a different start (the same starts for every policy).
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, value_parser = numbers::count)]
         runs: usize,
         /// rsi (random fallen starts, settled 2 s before the episode), ksi or posture:<name>
         #[arg(long, default_value = "rsi")]
         init: InitMode,
         /// Ground friction coefficient for every contact (training uses 1.0).
-        #[arg(long)]
+        #[arg(long, value_parser = numbers::positive)]
         friction: Option<f64>,
         /// Uneven ground: ruggedness h/l of 0.1 m wide slopes (each run its own terrain).
-        #[arg(long)]
+        #[arg(long, value_parser = numbers::non_negative)]
         ruggedness: Option<f64>,
         /// A sideways push 5 s into each run, 0.2 s long, of this impulse per mass (N s/kg).
-        #[arg(long)]
+        #[arg(long, value_parser = numbers::non_negative)]
         push: Option<f64>,
         /// Write per-run results and the summary as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Domain randomisation of every run: a TOML file with a `[randomize]` (or
+        /// `[task.randomize]`) table, drawn per run from the run's seed.
+        #[arg(long)]
+        randomize: Option<PathBuf>,
     },
     /// Watch a policy live in the interactive MuJoCo viewer, with new falls and pushes on demand
     /// (build with `--features viewer`).
@@ -148,7 +155,7 @@ enum Command {
         #[arg(long, default_value = "rsi")]
         init: InitMode,
         /// Impulse of the Push button (or key P) per robot mass (N s/kg).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, value_parser = numbers::non_negative)]
         push: f64,
         /// Close the viewer after this many seconds (for scripted checks and screen recordings).
         #[arg(long)]
@@ -159,7 +166,7 @@ enum Command {
     Analyze {
         #[arg(long)]
         policy: PathBuf,
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, value_parser = numbers::count)]
         runs: usize,
         #[arg(long, default_value = "rsi")]
         init: InitMode,
@@ -167,6 +174,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Many random-fall episodes across robots with random actions, terrain, friction and
+    /// pushes: counts the blow-ups caught, panics and non-finite values escaped (both must be 0).
+    Soak(soak::SoakArgs),
     /// Success rate against uneven terrain, friction or pushes (IV.E, Fig. 10): CSV, JSON, PNG.
     Robustness {
         /// Policy folders (one per seed).
@@ -178,7 +188,7 @@ enum Command {
         #[arg(long, num_args = 1..)]
         values: Vec<f64>,
         /// Runs per policy and value.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, value_parser = numbers::count)]
         runs: usize,
         #[arg(long, default_value = "rsi")]
         init: InitMode,
@@ -208,15 +218,18 @@ struct TrainArgs {
     #[arg(long)]
     out: PathBuf,
     /// Stop after this many training episodes.
-    #[arg(long, conflicts_with = "minutes")]
+    #[arg(long, conflicts_with = "minutes", value_parser = numbers::count)]
     episodes: Option<usize>,
     /// Stop after this many minutes (checked after each episode).
-    #[arg(long)]
+    #[arg(long, value_parser = numbers::positive)]
     minutes: Option<f64>,
     /// Continue the run in --out from its last checkpoint (its config.toml is used; with --config,
     /// that file's task, init and validation settings from the next episode on).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "restart")]
     resume: bool,
+    /// Delete the run in --out (config, curve, policies, checkpoint) and start it again.
+    #[arg(long)]
+    restart: bool,
     /// Stop at the first successful deterministic test rollout (the end-to-end benchmark:
     /// wall-clock until the robot first stands), or at the budget if that comes first.
     #[arg(long)]
@@ -227,13 +240,13 @@ struct TrainArgs {
     #[arg(long)]
     config: Option<PathBuf>,
     /// Parallel environments.
-    #[arg(long)]
+    #[arg(long, value_parser = numbers::count)]
     num_envs: Option<usize>,
     /// Transitions per training episode.
-    #[arg(long)]
+    #[arg(long, value_parser = numbers::count)]
     samples_per_episode: Option<usize>,
     /// Gradient updates per transition.
-    #[arg(long)]
+    #[arg(long, value_parser = numbers::non_negative)]
     updates_per_step: Option<f64>,
     /// The paper authors' earlier set-up: entropy coefficient 0, log-std in [ln 0.2, ln 0.5].
     #[arg(long)]
@@ -326,13 +339,64 @@ fn overlay(base: &mut toml::Table, over: toml::Table) {
     }
 }
 
-pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
-    let path = find_robot(name)?;
-    Ok(Arc::new(Robot::load(&path)?))
+/// The `[randomize]` (or `[task.randomize]`) table of a TOML file.
+fn read_randomize(path: &Path) -> Result<getup_task::randomize::Randomize> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let value = table
+        .get("randomize")
+        .or_else(|| table.get("task").and_then(|t| t.get("randomize")))
+        .with_context(|| format!("{}: no [randomize] table", path.display()))?;
+    let r: getup_task::randomize::Randomize = value
+        .clone()
+        .try_into()
+        .with_context(|| format!("{}: [randomize]", path.display()))?;
+    r.check()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(r)
 }
 
-fn main() -> Result<()> {
-    match Cli::parse().command {
+/// Loads a robot by name or folder and checks that its key postures settle.
+pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
+    let path = find_robot(name)?;
+    let robot = Arc::new(Robot::load(&path)?);
+    getup_task::check_postures_settle(&robot, &TaskConfig::default())
+        .map_err(anyhow::Error::msg)?;
+    Ok(robot)
+}
+
+fn main() -> std::process::ExitCode {
+    // A closed pipe (`getup robots | head -1`) ends the process quietly, as for any Unix tool.
+    // SAFETY: restoring a default signal disposition before any thread exists.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
+    // User errors print as one message whatever RUST_BACKTRACE says; GETUP_BACKTRACE=1 adds the
+    // backtrace of where the error arose.
+    let debug = std::env::var_os("GETUP_BACKTRACE").is_some_and(|v| v != "0");
+    // SAFETY: single-threaded here; anyhow reads the variable when an error is made.
+    unsafe { std::env::set_var("RUST_LIB_BACKTRACE", if debug { "1" } else { "0" }) };
+    getup_sim::quiet_mujoco_log();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            if let Some(stopped) = e.downcast_ref::<train::Stopped>() {
+                eprintln!("{stopped}");
+                return std::process::ExitCode::from((128 + stopped.signal) as u8);
+            }
+            if debug {
+                eprintln!("error: {e:?}");
+            } else {
+                eprintln!("error: {e:#}");
+            }
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
         Command::Robots => robots(),
         Command::Rollout {
             start,
@@ -447,6 +511,7 @@ fn main() -> Result<()> {
             ruggedness,
             push,
             json,
+            randomize,
         } => {
             let setup = eval::EvalSetup {
                 init,
@@ -455,6 +520,7 @@ fn main() -> Result<()> {
                     ruggedness,
                     push_impulse_per_kg: push,
                 },
+                randomize: randomize.as_deref().map(read_randomize).transpose()?,
             };
             let summary = eval::evaluate_policies(&policy, runs, &setup)?;
             for r in &summary.results {
@@ -463,7 +529,12 @@ fn main() -> Result<()> {
                     r.policy,
                     r.start_seed,
                     r.start,
-                    if r.success { "STANDS " } else { "fails  " },
+                    match (r.success, r.on_all_feet, r.unstable) {
+                        (_, _, true) => "UNSTABLE",
+                        (true, true, _) => "STANDS ",
+                        (true, false, _) => "stands*",
+                        _ => "fails  ",
+                    },
                     r.first_success_s
                         .map_or("-".into(), |t| format!("{t:.2} s"))
                 );
@@ -479,6 +550,32 @@ fn main() -> Result<()> {
                     .mean_first_success_s
                     .map_or("-".into(), |t| format!("{t:.2} s"))
             );
+            println!(
+                "{}: on all feet {}/{} = {:.1} % (stance test: every foot down, joints within \
+                 {:.2} rad of standing, base still, over the last {} s)",
+                summary.robot,
+                summary.on_all_feet,
+                summary.runs,
+                100.0 * summary.on_all_feet as f64 / summary.runs.max(1) as f64,
+                getup_task::stance::STANCE_JOINT_TOLERANCE,
+                getup_task::stance::STANCE_SECONDS,
+            );
+            if summary.unstable > 0 {
+                let seeds: Vec<String> = summary
+                    .results
+                    .iter()
+                    .filter(|r| r.unstable)
+                    .map(|r| format!("{} start {}", r.policy, r.start_seed))
+                    .collect();
+                println!(
+                    "{}: {} of {} runs went unstable in simulation (ended there, counted as \
+                     failures): {}",
+                    summary.robot,
+                    summary.unstable,
+                    summary.runs,
+                    seeds.join(", ")
+                );
+            }
             let starts = eval::by_start(&summary.results);
             if starts.len() > 1 {
                 let cells: Vec<String> = starts
@@ -494,6 +591,23 @@ fn main() -> Result<()> {
             Ok(())
         }
         Command::Experiment(args) => experiment::experiment(&args),
+        Command::Soak(args) => {
+            let started = std::time::Instant::now();
+            let r = soak::soak(&args)?;
+            println!(
+                "soak: {} episodes in {:.1} min, {} unstable episodes detected and ended, {} \
+                 panics, {} non-finite values escaped",
+                r.episodes,
+                started.elapsed().as_secs_f64() / 60.0,
+                r.unstable,
+                r.panics,
+                r.nans_escaped
+            );
+            if r.panics > 0 || r.nans_escaped > 0 {
+                anyhow::bail!("the soak found faults");
+            }
+            Ok(())
+        }
         Command::Train(args) => {
             let cfg = train_config(&args)?;
             let budget = match (args.episodes, args.minutes) {
@@ -509,6 +623,7 @@ fn main() -> Result<()> {
                 args.resume,
                 changes,
                 args.until_stands,
+                args.restart,
             )
         }
     }
@@ -576,8 +691,10 @@ fn rollout(
     let mut env = FallRecovery::new(robot.clone(), task.clone(), start.init.clone())
         .map_err(anyhow::Error::msg)?;
     let mut obs = vec![0.0; env.obs_dim()];
+    let start_seed = start.seed;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(start.seed);
     let normal = rand_distr::Normal::new(0.0, noise.max(0.0)).context("--noise")?;
+    let mut unstable = Vec::new();
     for ep in 0..episodes {
         env.reset(start.seed + ep, &mut obs);
         let start = env.start_posture().unwrap_or("random").to_string();
@@ -625,9 +742,10 @@ fn rollout(
             }
             if s.done() {
                 if s.unstable {
-                    println!("  (episode went unstable and was ended)");
+                    println!("  episode {ep} went UNSTABLE in simulation and was ended");
+                    unstable.push(start_seed + ep);
                 }
-                break s.success;
+                break s.success && !s.unstable;
             }
         };
         let st = env.status();
@@ -639,5 +757,45 @@ fn rollout(
     if let Some(path) = trace {
         std::fs::write(path, trace_rows).with_context(|| format!("writing {}", path.display()))?;
     }
+    if !unstable.is_empty() {
+        let seeds: Vec<String> = unstable.iter().map(u64::to_string).collect();
+        println!(
+            "{} of {episodes} episodes went unstable (seeds {})",
+            unstable.len(),
+            seeds.join(", ")
+        );
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_configs_are_valid_training_settings() {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        for entry in std::fs::read_dir(&configs).unwrap() {
+            let file = entry.unwrap().path();
+            let defaults = default_train_config("b1", InitMode::KsiRsi, 0, false);
+            let cfg = config_over(defaults, &file).unwrap();
+            cfg.sac.check().unwrap();
+            cfg.task.check().unwrap();
+            // The run's settings hold the file's.
+            fn holds(run: &toml::Value, given: &toml::Value, at: &str) {
+                match given.as_table() {
+                    Some(table) => {
+                        for (key, value) in table {
+                            holds(&run[key.as_str()], value, &format!("{at}.{key}"));
+                        }
+                    }
+                    None => assert_eq!(run, given, "{at}"),
+                }
+            }
+            let run: toml::Value = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
+            let given: toml::Value =
+                toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+            holds(&run, &given, &file.display().to_string());
+        }
+    }
 }

@@ -22,9 +22,9 @@ pub struct RenderArgs {
     pub init: InitMode,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = crate::numbers::positive)]
     pub seconds: f64,
-    #[arg(long, default_value_t = 12.5)]
+    #[arg(long, default_value_t = 12.5, value_parser = crate::numbers::positive)]
     pub fps: f64,
     #[arg(long, default_value_t = 480)]
     pub width: usize,
@@ -39,16 +39,16 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 6)]
     pub strip_frames: usize,
     /// Ground friction for every contact.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::numbers::positive)]
     pub friction: Option<f64>,
     /// Leave out the time / phase / success text.
     #[arg(long)]
     pub no_overlay: bool,
     /// Uneven ground: ruggedness h/l of 0.1 m wide slopes (terrain seeded by --seed).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::numbers::non_negative)]
     pub ruggedness: Option<f64>,
     /// A sideways push 5 s in, 0.2 s long, of this impulse per mass (N s/kg).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::numbers::non_negative)]
     pub push: Option<f64>,
 }
 

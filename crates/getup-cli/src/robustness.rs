@@ -73,6 +73,16 @@ pub fn sweep(
     values: &[f64],
     out: &Path,
 ) -> Result<Vec<SweepPoint>> {
+    for &v in values {
+        let ok = v.is_finite()
+            && match sweep {
+                Sweep::Friction => v > 0.0,
+                _ => v >= 0.0,
+            };
+        if !ok {
+            anyhow::bail!("--values: {v} is not a {sweep:?} value (friction > 0, others >= 0)");
+        }
+    }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let bar = indicatif::ProgressBar::new(values.len() as u64).with_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} values, {elapsed}")
@@ -85,6 +95,7 @@ pub fn sweep(
         let setup = EvalSetup {
             init: init.clone(),
             conditions: sweep.conditions(v),
+            randomize: None,
         };
         let s = evaluate_policies(policies, runs, &setup)?;
         points.push(SweepPoint {

@@ -3,6 +3,7 @@
 
 use crate::load_robot;
 use crate::plot::{Series, line_chart, timeline};
+use crate::run_folder;
 use anyhow::{Context, Result, bail};
 use getup_rl::checkpoint::{save_policy, write_atomically};
 use getup_rl::{Env, Learner, LearnerConfig, SacConfig, evaluate_many};
@@ -80,10 +81,19 @@ pub struct CurveRow {
     /// validation falls called for the confirmation (`validation_confirm_falls`); empty otherwise.
     #[serde(default)]
     pub confirmed_success: Option<f64>,
+    /// Share of the same falls (validation, and confirmation where it ran) that also passed
+    /// the stance test: every foot down, near the standing posture, still (empty in older
+    /// curves).
+    #[serde(default)]
+    pub falls_on_all_feet: Option<f64>,
     /// Failed-from starts the training environments keep for a replay at the episode's end
     /// (`[task] failed_start_replay`; empty when it is off and in older curves).
     #[serde(default)]
     pub kept_failed_starts: Option<usize>,
+    /// Training episodes whose simulation blew up: each was ended there, its last transition
+    /// dropped, and the environment reset (empty in older curves).
+    #[serde(default)]
+    pub unstable_episodes: Option<usize>,
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
@@ -128,13 +138,39 @@ const VALIDATION_SEED_BASE: u64 = 2_000_000_000;
 /// Set by the first SIGINT or SIGTERM: training stops after the episode in progress and writes
 /// its checkpoint (nothing is lost); a second signal ends the process at once.
 static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// The signal that asked for the stop.
+static STOP_SIGNAL: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
 
-extern "C" fn request_stop(_signal: libc::c_int) {
+extern "C" fn request_stop(signal: libc::c_int) {
+    STOP_SIGNAL.store(signal, std::sync::atomic::Ordering::SeqCst);
     if STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
         // Async-signal-safe: no destructors, no locks.
-        unsafe { libc::_exit(130) };
+        unsafe { libc::_exit(128 + signal) };
     }
 }
+
+/// Training ended by SIGINT or SIGTERM after writing its checkpoint: the process exits with the
+/// shell's status for that signal (130, 143), so a scheduler sees the run as interrupted.
+#[derive(Debug)]
+pub struct Stopped {
+    pub signal: i32,
+}
+
+impl std::fmt::Display for Stopped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = match self.signal {
+            libc::SIGINT => "SIGINT",
+            libc::SIGTERM => "SIGTERM",
+            _ => "a signal",
+        };
+        write!(
+            f,
+            "stopped by {name}; the checkpoint is written, `--resume` continues"
+        )
+    }
+}
+
+impl std::error::Error for Stopped {}
 
 fn stop_on_signals() {
     let handler = request_stop as extern "C" fn(libc::c_int) as libc::sighandler_t;
@@ -146,12 +182,16 @@ fn stop_on_signals() {
 }
 
 /// How `best/` ranks policies: random falls stood up from (all the confirmation falls too where
-/// they ran), then key postures stood up from, then the test return.
+/// they ran), those that ended on all feet (the stance test) counted twice, then key postures
+/// stood up from, then the test return. Counting the stance alone first would pick an early
+/// policy that stood only from the falls that landed on their feet.
 fn score(row: &CurveRow) -> (f64, f64, f64) {
+    let falls = row
+        .confirmed_success
+        .or(row.validation_success)
+        .unwrap_or(0.0);
     (
-        row.confirmed_success
-            .or(row.validation_success)
-            .unwrap_or(0.0),
+        falls + row.falls_on_all_feet.unwrap_or(0.0),
         row.posture_success.unwrap_or(0.0),
         row.test_return,
     )
@@ -184,13 +224,25 @@ pub fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
 }
 
 fn write_curve(path: &Path, rows: &[CurveRow]) -> Result<()> {
-    let tmp = path.with_extension("csv.tmp");
-    let mut w = csv::Writer::from_path(&tmp)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)?;
     }
-    w.flush()?;
-    std::fs::rename(&tmp, path)?;
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    write_file_atomically(path, &bytes)
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it, renamed into place: a kill
+/// leaves the old file or the new one. A failed write names the file and leaves no `.tmp`.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = written {
+        std::fs::remove_file(&tmp).ok();
+        return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
     Ok(())
 }
 
@@ -321,16 +373,44 @@ pub fn train(
     resume: bool,
     changes: Option<&Path>,
     until_stands: bool,
+    restart: bool,
 ) -> Result<()> {
     let ckpt = out.join("checkpoint");
     let config_path = out.join("config.toml");
     let curve_path = out.join("curve.csv");
+    // One process per run folder, held to the end.
+    let _lock = run_folder::RunLock::acquire(out)?;
+    if restart {
+        run_folder::remove_run(out)?;
+    }
+    let has_checkpoint = run_folder::recover_checkpoint(&ckpt)?;
+    // A run killed before its first checkpoint is started again, with its own settings.
+    let mut resume = resume;
+    let mut cfg = cfg;
+    if resume && !has_checkpoint && !config_path.is_file() {
+        // Nothing there yet (a scheduler's first try, or a kill before the run began):
+        // `--resume` starts the run, so one command line serves every try.
+        eprintln!("{}: no run to resume yet: starting one", out.display());
+        run_folder::remove_run(out)?;
+        resume = false;
+    }
+    if resume && !has_checkpoint {
+        let run = read_run_config(&config_path)?;
+        cfg = match changes {
+            Some(file) => changed_config(&run, file)?,
+            None => run,
+        };
+        eprintln!(
+            "{}: no checkpoint yet (the run stopped before its first one): starting it again \
+             from its config.toml",
+            out.display()
+        );
+        run_folder::remove_run(out)?;
+        resume = false;
+    }
     // On resume with changes: the settings the checkpoint was made with.
     let mut saved_cfg = None;
     let cfg = if resume {
-        if !ckpt.is_dir() {
-            bail!("{}: no checkpoint to resume from", ckpt.display());
-        }
         let run = read_run_config(&config_path)?;
         let cfg = match changes {
             Some(file) => {
@@ -345,15 +425,14 @@ pub fn train(
             .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", config_path.display()))?;
         cfg
     } else {
-        if ckpt.exists() || curve_path.exists() {
+        if has_checkpoint || curve_path.exists() {
             bail!(
-                "{} already holds a run: pass --resume to continue it, or choose another --out",
+                "{} already holds a run: pass --resume to continue it, --restart to start it \
+                 again (deleting it), or choose another --out",
                 out.display()
             );
         }
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        std::fs::write(&config_path, toml::to_string_pretty(&cfg)?)
-            .with_context(|| format!("writing {}", config_path.display()))?;
+        write_file_atomically(&config_path, toml::to_string_pretty(&cfg)?.as_bytes())?;
         cfg
     };
     // The robot of the run itself: on --resume, the one its config.toml names.
@@ -406,10 +485,7 @@ pub fn train(
                 std::fs::write(&kept, toml::to_string_pretty(before)?)
                     .with_context(|| format!("writing {}", kept.display()))?;
             }
-            let tmp = config_path.with_extension("toml.tmp");
-            std::fs::write(&tmp, toml::to_string_pretty(&cfg)?)
-                .and_then(|()| std::fs::rename(&tmp, &config_path))
-                .with_context(|| format!("writing {}", config_path.display()))?;
+            write_file_atomically(&config_path, toml::to_string_pretty(&cfg)?.as_bytes())?;
             for line in config_changes(before, &cfg)? {
                 eprintln!("from episode {}: {line}", saved_episodes + 1);
             }
@@ -449,6 +525,8 @@ pub fn train(
             if b > a { b } else { a }
         },
     );
+    // The episode of the checkpoint on disk (None: none written by this process yet).
+    let mut saved_at = if resume { rows.len() } else { usize::MAX };
     stop_on_signals();
     loop {
         let done = match budget {
@@ -461,13 +539,21 @@ pub fn train(
         if STOP.load(std::sync::atomic::Ordering::SeqCst) {
             bar.suspend(|| {
                 eprintln!(
-                    "stopping after episode {} (signal): checkpoint written, `--resume` continues",
+                    "stopping after episode {} (signal): writing the checkpoint",
                     rows.len()
                 )
             });
             break;
         }
         let stats = learner.run(cfg.samples_per_episode);
+        if let Some(fault) = learner.sac.fault() {
+            bail!(
+                "episode {}: training stopped, {fault}; nothing of this episode was written \
+                 ({} holds the last good checkpoint)",
+                rows.len() + 1,
+                ckpt.display()
+            );
+        }
         let sampler = learner.sac.deployed_sampler();
         let results = evaluate_many(
             &mut eval_envs,
@@ -485,10 +571,21 @@ pub fn train(
         );
         let (test_return, test_success, _) = results[0];
         let validation_stood = results[falls.clone()].iter().filter(|r| r.1).count();
+        let on_all_feet = |results: &[(f64, bool, usize)], envs: &[FallRecovery]| {
+            results
+                .iter()
+                .zip(envs)
+                .filter(|(r, e)| r.1 && e.stance_held())
+                .count()
+        };
+        let validation_on_feet = on_all_feet(&results[falls.clone()], &eval_envs[falls.clone()]);
         let validation_success = (cfg.validation_falls > 0)
             .then(|| validation_stood as f64 / cfg.validation_falls as f64);
+        // Level with best/ on best/'s own measure: falls stood from, those on all feet twice.
+        let validation_score =
+            validation_success.map(|v| v + validation_on_feet as f64 / cfg.validation_falls as f64);
         let confirmed_success = calls_for_confirmation(
-            validation_success,
+            validation_score,
             best.0,
             cfg.validation_confirm_falls,
         )
@@ -499,9 +596,17 @@ pub fn train(
                 &learner.normalizer,
                 |j, e: &mut FallRecovery, o: &mut [f32]| e.reset(confirm_seed_base + j as u64, o),
             );
+            let all = (cfg.validation_falls + cfg.validation_confirm_falls) as f64;
             let stood = validation_stood + confirmations.iter().filter(|r| r.1).count();
-            stood as f64 / (cfg.validation_falls + cfg.validation_confirm_falls) as f64
+            let on_feet = validation_on_feet + on_all_feet(&confirmations, &confirm_envs);
+            (stood as f64 / all, on_feet as f64 / all)
         });
+        let falls_on_all_feet = match confirmed_success {
+            Some((_, on_feet)) => Some(on_feet),
+            None => (cfg.validation_falls > 0)
+                .then(|| validation_on_feet as f64 / cfg.validation_falls as f64),
+        };
+        let confirmed_success = confirmed_success.map(|(stood, _)| stood);
         let stood_from: Vec<&str> = postures
             .iter()
             .zip(&results[falls.end..])
@@ -525,6 +630,8 @@ pub fn train(
             posture_success,
             stood_from: (!postures.is_empty()).then(|| stood_from.join(" ")),
             confirmed_success,
+            falls_on_all_feet,
+            unstable_episodes: Some(stats.unstable),
             kept_failed_starts: (cfg.task.failed_start_replay > 0.0).then(|| {
                 let envs = learner.envs().envs();
                 envs.iter().map(FallRecovery::failed_starts_kept).sum()
@@ -543,7 +650,9 @@ pub fn train(
                     format!(" falls {:.0}% (confirmed {:.0}%)", 100.0 * v, 100.0 * c),
                 (Some(v), None) => format!(" falls {:.0}%", 100.0 * v),
                 _ => String::new(),
-            },
+            } + &row
+                .falls_on_all_feet
+                .map_or(String::new(), |f| format!(" on all feet {:.0}%", 100.0 * f)),
             if postures.is_empty() {
                 String::new()
             } else {
@@ -579,14 +688,23 @@ pub fn train(
             write_atomically(&out.join("best"), |d| save_policy(d, &learner.sac, &meta))
                 .map_err(anyhow::Error::msg)?;
         }
-        if rows.len() % cfg.checkpoint_every == 0 {
+        // After the first episode too, so that a run killed early is resumable.
+        if rows.len() % cfg.checkpoint_every == 0 || rows.len() == 1 {
             save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
+            saved_at = rows.len();
         }
         if until_stands && test_success {
             break;
         }
     }
-    save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
+    if saved_at != rows.len() {
+        save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
+    }
+    if STOP.load(std::sync::atomic::Ordering::SeqCst) {
+        bar.finish_and_clear();
+        let signal = STOP_SIGNAL.load(std::sync::atomic::Ordering::SeqCst);
+        return Err(Stopped { signal }.into());
+    }
     bar.finish();
     let first_stand = rows.iter().find(|r| r.test_success);
     println!(
@@ -797,6 +915,8 @@ mod tests {
             posture_success: postures,
             stood_from: None,
             confirmed_success: None,
+            falls_on_all_feet: None,
+            unstable_episodes: None,
             kept_failed_starts: None,
             alpha: 0.0,
             critic_loss: 0.0,
@@ -818,6 +938,16 @@ mod tests {
         );
         // Curves without the column rank as before.
         assert!(score(&row(Some(0.0), None, 140.0)) > score(&row(Some(0.0), None, 130.0)));
+        // Falls ended on all feet come before falls stood up from on three legs.
+        let on_feet = |v: f64, feet: f64| CurveRow {
+            falls_on_all_feet: Some(feet),
+            ..row(Some(v), None, 100.0)
+        };
+        assert!(score(&on_feet(0.875, 0.875)) > score(&on_feet(1.0, 0.5)));
+        assert!(score(&on_feet(1.0, 0.875)) > score(&on_feet(0.875, 0.875)));
+        // ... but a policy that stands from most falls on three legs beats one that stands
+        // only from the few falls that land on their feet.
+        assert!(score(&on_feet(1.0, 0.0)) > score(&on_feet(0.125, 0.125)));
         // Old rows (no postures column) lose to a new row that stands from a posture.
         assert!(
             score(&row(Some(0.0), Some(1.0 / 9.0), 100.0)) > score(&row(Some(0.0), None, 197.0))

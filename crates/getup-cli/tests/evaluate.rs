@@ -169,9 +169,36 @@ fn eval_from_key_postures_sums_up_each_start() {
             .filter(|l| l.split_whitespace().nth(3) == Some(start))
             .collect();
         assert_eq!(lines.len(), n, "{start}:\n{text}");
-        let stands = lines.iter().filter(|l| l.contains("STANDS")).count();
+        let stands = lines
+            .iter()
+            .filter(|l| l.contains("STANDS") || l.contains("stands*"))
+            .count();
         assert_eq!(stands, stood, "{start}:\n{text}");
         runs += n;
     }
     assert_eq!(runs, 8, "{text}");
+}
+
+/// The policies the README reports, evaluated as a user would: a change of task defaults (the
+/// motor model, say) must not silently change what they do. Their headers record every task
+/// setting they were trained with.
+#[test]
+fn committed_policies_still_stand_from_seeded_falls() {
+    for (policy, runs, at_least) in [
+        ("results/a1-replay-bonus/policy", 6, 5),
+        ("results/b1/policy", 4, 3),
+    ] {
+        let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
+        let line = text
+            .lines()
+            .find(|l| l.contains("success rate"))
+            .unwrap_or_else(|| panic!("{policy}: no summary\n{text}"));
+        let stood: usize = line
+            .split("success rate ")
+            .nth(1)
+            .and_then(|r| r.split('/').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap();
+        assert!(stood >= at_least, "{policy}: {line}");
+    }
 }

@@ -61,7 +61,15 @@ pub fn write_atomically(
         std::fs::remove_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
     }
     std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
-    fill(&tmp)?;
+    if let Err(e) = fill(&tmp) {
+        // A failed write (a full disk) leaves the previous copy and no half-written one.
+        std::fs::remove_dir_all(&tmp).ok();
+        return Err(e);
+    }
+    if !dir.exists() && old.exists() {
+        // A kill between the two renames below left only the old copy: it is the latest.
+        std::fs::rename(&old, dir).map_err(|e| io(dir, e))?;
+    }
     if dir.exists() {
         if old.exists() {
             std::fs::remove_dir_all(&old).map_err(|e| io(&old, e))?;
@@ -102,6 +110,12 @@ fn load_module<M: Module>(mut m: M, path: &Path) -> Result<M, CheckpointError> {
 /// Writes the actor and its header into `dir` (not atomic by itself; see `write_atomically`).
 /// The actor saved is the deployed one ([`Sac::deployed_actor`]).
 pub fn save_policy(dir: &Path, sac: &Sac, meta: &PolicyMeta) -> Result<(), CheckpointError> {
+    if let Some(net) = sac.non_finite_network() {
+        return Err(CheckpointError::Mismatch {
+            path: dir.to_path_buf(),
+            message: format!("not written: the {net}'s parameters are not all finite"),
+        });
+    }
     save_module(&sac.deployed_actor(), &dir.join(ACTOR_FILE))?;
     let json = serde_json::to_string_pretty(meta).expect("serialisable");
     std::fs::write(dir.join(META_FILE), json).map_err(|e| io(&dir.join(META_FILE), e))

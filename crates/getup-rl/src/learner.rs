@@ -144,6 +144,16 @@ impl<E: Env> Learner<E> {
         dir: &Path,
     ) -> Result<(serde_json::Value, serde_json::Value), CheckpointError> {
         let (meta, state) = load_checkpoint(dir, &mut self.sac, &mut self.replay)?;
+        if let Some(net) = self.sac.non_finite_network() {
+            let file = match net {
+                "temperature" => "trainer.json".to_string(),
+                net => format!("{net}.bpk"),
+            };
+            return Err(CheckpointError::Corrupt {
+                path: dir.join(file),
+                message: format!("the {net}'s parameters are not all finite (NaN or infinite)"),
+            });
+        }
         self.normalizer = meta.normalizer;
         self.transitions = state.transitions;
         self.rng = state.learner_rng;
@@ -186,6 +196,9 @@ impl<E: Env> Learner<E> {
             let mut learn = || {
                 let mut last = None;
                 for _ in 0..owed {
+                    if sac.fault().is_some() {
+                        break;
+                    }
                     replay.sample(sac.cfg.batch_size, rng, batch);
                     norm_now.apply(&mut batch.obs);
                     norm_now.apply(&mut batch.next_obs);

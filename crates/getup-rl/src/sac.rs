@@ -356,6 +356,9 @@ pub struct Sac {
     alpha_opt: ScalarAdam,
     rng: ChaCha8Rng,
     pub updates: u64,
+    /// Set when an update met a loss or gradient that is not finite: that update and every
+    /// later one changes nothing, so no NaN reaches the parameters.
+    fault: Option<String>,
 }
 
 impl Sac {
@@ -421,6 +424,7 @@ impl Sac {
             alpha_opt: ScalarAdam::default(),
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5AC),
             updates: 0,
+            fault: None,
             cfg,
         }
     }
@@ -599,8 +603,34 @@ impl Sac {
     /// already normalised, then the target update: [`Sac::update_autodiff`]'s arithmetic by
     /// hand ([`crate::kernel`]), about half its time on a CPU.
     pub fn update(&mut self, b: &Batch) -> UpdateStats {
+        if self.fault.is_some() {
+            return UpdateStats::default();
+        }
         let _flush = kernel::FlushDenormals::new();
         self.hand_written_update(b)
+    }
+
+    /// What stopped the updates, if one met a loss or gradient that is not finite.
+    pub fn fault(&self) -> Option<&str> {
+        self.fault.as_deref()
+    }
+
+    /// The first network (actor, critics, target critics) holding a parameter that is not
+    /// finite, if any: checked after loading a checkpoint and before saving one.
+    pub fn non_finite_network(&self) -> Option<&'static str> {
+        let finite = |p: &[f32]| p.iter().all(|x| x.is_finite());
+        if !finite(&flatten(&self.actor())) {
+            Some("actor")
+        } else if !finite(&flatten(&self.critic())) {
+            Some("critic")
+        } else if !finite(&flatten(&self.target())) {
+            Some("target")
+        } else if self.log_alpha.is_nan() || !self.alpha().is_finite() {
+            // A fixed temperature of 0 has a log of -inf, which is fine.
+            Some("temperature")
+        } else {
+            None
+        }
     }
 
     /// The update through burn's autodiff: the reference the hand-written one is checked
@@ -859,6 +889,13 @@ impl Sac {
         for (p, tape, grad_q, grads) in twins {
             kernel::backward(cl, p, tape, grad_q, Some(grads), None, &mut w.scratch);
         }
+        if !critic_loss.is_finite() || !w.critic_grads.iter().all(|g| g.is_finite()) {
+            self.fault = Some(format!(
+                "update {}: the critic loss or its gradient is not finite (loss {critic_loss})",
+                self.updates + 1
+            ));
+            return UpdateStats::default();
+        }
         let target = Some((&mut self.target_params[..], self.cfg.tau));
         self.critic_opt
             .step_flat(self.cfg.learning_rate, &w.critic_grads, target);
@@ -936,6 +973,14 @@ impl Sac {
             None,
             &mut w.scratch,
         );
+        if !policy_term.is_finite() || !w.actor_grads.iter().all(|g| g.is_finite()) {
+            // The critics took this update's step already; the actor and the rest do not.
+            self.fault = Some(format!(
+                "update {}: the actor loss or its gradient is not finite (loss {policy_term})",
+                self.updates + 1
+            ));
+            return UpdateStats::default();
+        }
         let average = self.cfg.policy_average;
         let averaged =
             (average > 0.0 && !self.averaged.is_empty()).then(|| (&mut self.averaged[..], average));

@@ -471,3 +471,31 @@ fn actor_learning_rate_scales_the_actor_step_and_leaves_the_critics_alone() {
     };
     assert!(bad.check().unwrap_err().contains("actor_learning_rate"));
 }
+
+#[test]
+fn a_non_finite_loss_stops_the_updates_before_any_parameter_changes() {
+    let cfg = SacConfig {
+        hidden: vec![16],
+        ..Default::default()
+    };
+    let mut sac = Sac::new(cfg, 3, 2, 0);
+    let good = batch(32, 3, 2);
+    sac.update(&good);
+    assert!(sac.fault().is_none());
+    let params = |s: &Sac| {
+        let mut p = getup_rl::fused::flatten(&s.actor());
+        p.extend(getup_rl::fused::flatten(&s.critic()));
+        p.extend(getup_rl::fused::flatten(&s.target()));
+        p
+    };
+    let before = (params(&sac), sac.alpha(), sac.updates);
+    let mut bad = batch(32, 3, 2);
+    bad.reward[5] = f32::NAN;
+    sac.update(&bad);
+    let fault = sac.fault().expect("the NaN reward is caught").to_string();
+    assert!(fault.contains("critic loss"), "{fault}");
+    // Later updates, even on good data, change nothing either.
+    sac.update(&good);
+    assert_eq!((params(&sac), sac.alpha(), sac.updates), before);
+    assert!(sac.non_finite_network().is_none());
+}

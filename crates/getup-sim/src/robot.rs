@@ -358,14 +358,12 @@ fn compile_scene(model_path: &Path, terrain: Option<&Terrain>) -> Result<MjModel
     spec.compile().map_err(|e| model_err(e.to_string()))
 }
 
-/// The folder of bundled robots: `$GETUP_ROBOTS`, else `./robots`, else the source tree's.
+/// The folder of bundled robots: `$GETUP_ROBOTS`, else the source tree's `robots/`.
 pub fn robots_dir() -> PathBuf {
+    // Not `./robots`: a folder of that name in the working folder would hide the bundled
+    // robots without a word. A robot folder of one's own is passed as a path.
     if let Ok(dir) = std::env::var("GETUP_ROBOTS") {
         return PathBuf::from(dir);
-    }
-    let local = PathBuf::from("robots");
-    if local.is_dir() {
-        return local;
     }
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
 }

@@ -64,6 +64,13 @@ pub struct BaseSpec {
     pub nominal_height: f64,
     /// Base height above which a stand counts as a success (m), paper IV.E.
     pub success_height: f64,
+    /// The key posture that is the robot's stand: the stance test's reference.
+    #[serde(default = "default_standing_posture")]
+    pub standing_posture: String,
+}
+
+fn default_standing_posture() -> String {
+    "standing".into()
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -99,13 +106,29 @@ pub struct JointSpec {
     pub kp: f64,
     /// Derivative gain (N m s / rad).
     pub kd: f64,
-    /// Torque limit (N m): PD torques are clipped to +/- this.
+    /// Peak torque of the joint's actuator (N m): PD torques never exceed it.
     pub torque_limit: f64,
-    /// Velocity limit (rad/s): reported in the hardware-feasibility analysis.
+    /// No-load speed of the actuator (rad/s): its torque-speed line reaches zero here, so no
+    /// policy drives the joint faster (see `motor`); the limit of the feasibility analysis.
     pub velocity_limit: f64,
+    /// Speed (rad/s) up to which the full torque is available, before the line falls to zero
+    /// at `velocity_limit`. 0 (default): a plain DC motor's line from the stall torque at rest.
+    #[serde(default)]
+    pub full_torque_speed: f64,
     /// Target-angle range the action (-1, 1) maps onto; the model's joint range if absent.
     #[serde(default)]
     pub action_range: Option<[f64; 2]>,
+}
+
+impl JointSpec {
+    /// The actuator's limits, for the PD loop's motor model.
+    pub fn motor(&self) -> crate::motor::MotorLimits {
+        crate::motor::MotorLimits {
+            torque: self.torque_limit,
+            full_torque_speed: self.full_torque_speed,
+            no_load_speed: self.velocity_limit,
+        }
+    }
 }
 
 /// One RBF reward term: `weight * exp(width * |x_hat - x|^2)`.
@@ -266,8 +289,9 @@ impl RobotSpec {
         }
         for (i, j) in self.joints.iter().enumerate() {
             let f = |name: &str| format!("joints[{i}].{name} ({})", j.name);
-            if !(j.kp.is_finite() && j.kp >= 0.0) {
-                return err(f("kp"), format!("must be >= 0, got {}", j.kp));
+            // A joint without stiffness cannot hold a posture: every start would collapse.
+            if !positive(j.kp) {
+                return err(f("kp"), format!("must be > 0 (N m/rad), got {}", j.kp));
             }
             if !(j.kd.is_finite() && j.kd >= 0.0) {
                 return err(f("kd"), format!("must be >= 0, got {}", j.kd));
@@ -282,6 +306,15 @@ impl RobotSpec {
                 return err(
                     f("velocity_limit"),
                     format!("must be > 0, got {}", j.velocity_limit),
+                );
+            }
+            if !(j.full_torque_speed >= 0.0 && j.full_torque_speed < j.velocity_limit) {
+                return err(
+                    f("full_torque_speed"),
+                    format!(
+                        "must lie in [0, velocity_limit = {}), got {}",
+                        j.velocity_limit, j.full_torque_speed
+                    ),
                 );
             }
             if let Some([lo, hi]) = j.action_range
@@ -399,6 +432,18 @@ impl RobotSpec {
                     return err(f("transitions"), format!("no posture named `{t}`"));
                 }
             }
+        }
+        if self.posture(&self.base.standing_posture).is_none() {
+            let names: Vec<&str> = self.postures.iter().map(|p| p.name.as_str()).collect();
+            return err(
+                "base.standing_posture".into(),
+                format!(
+                    "no posture named `{}` (the postures: {}); name the stand with \
+                     `standing_posture = \"...\"` under [base]",
+                    self.base.standing_posture,
+                    names.join(", ")
+                ),
+            );
         }
         if self.posture(&self.initial_states.test_posture).is_none() {
             return err(

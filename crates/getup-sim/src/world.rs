@@ -1,6 +1,7 @@
 //! One simulated world: a robot on the ground, driven by joint PD control at the physics rate.
 
 use crate::math::{self, Quat, Vec3};
+use crate::motor::MotorModel;
 use crate::robot::Robot;
 use mujoco_rs::mujoco_c::mjtWarning;
 use mujoco_rs::prelude::*;
@@ -17,11 +18,16 @@ pub enum StepHealth {
 pub struct World {
     pub robot: Arc<Robot>,
     data: MjData<Box<MjModel>>,
-    /// Last commanded (clipped) joint torques, in spec joint order.
+    /// Last joint torques as the motors delivered them, in spec joint order.
     torques: Vec<f64>,
+    /// How the PD torques are limited (the actuators' torque-speed lines by default).
+    motor_model: MotorModel,
+    /// Per joint: factors on the motor's torque, Kp and Kd (1 unless randomised).
+    strength_scale: Vec<f64>,
+    kp_scale: Vec<f64>,
+    kd_scale: Vec<f64>,
     /// Per-body flag: touches the ground, refreshed by `refresh_contacts`.
     ground_contact: Vec<bool>,
-    bad_qacc_seen: i32,
     /// PD targets after the balance reflex (scratch, spec joint order).
     balanced: Vec<f64>,
     /// The spec's balance reflex is applied (when it has one).
@@ -41,8 +47,11 @@ impl World {
             robot,
             data,
             torques: vec![0.0; dof],
+            motor_model: MotorModel::default(),
+            strength_scale: vec![1.0; dof],
+            kp_scale: vec![1.0; dof],
+            kd_scale: vec![1.0; dof],
             ground_contact: vec![false; nbody],
-            bad_qacc_seen: 0,
             balanced: vec![0.0; dof],
             balance_on: true,
             physics_time: std::time::Duration::ZERO,
@@ -84,7 +93,7 @@ impl World {
             qpos[j.qpos] = q;
         }
         self.torques.iter_mut().for_each(|t| *t = 0.0);
-        self.bad_qacc_seen = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number;
+        self.clear_bad_acceleration();
         self.data.forward();
         self.refresh_contacts();
     }
@@ -156,8 +165,17 @@ impl World {
         })
     }
 
+    /// How PD torques are limited from now on (see [`MotorModel`]).
+    pub fn set_motor_model(&mut self, model: MotorModel) {
+        self.motor_model = model;
+    }
+
+    pub fn motor_model(&self) -> MotorModel {
+        self.motor_model
+    }
+
     /// One physics step with PD torques toward `targets` (spec joint order):
-    /// tau = Kp (q_target - q) - Kd qdot, clipped to the torque limit.
+    /// tau = Kp (q_target - q) - Kd qdot, as the joint's motor can deliver it at its speed.
     /// With the balance reflex on, the targets are first moved by the spec's `[balance]` gains.
     pub fn pd_step(&mut self, targets: &[f64]) -> StepHealth {
         let reflex = self.balance_reflex();
@@ -171,8 +189,11 @@ impl World {
         let r = &self.robot;
         let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
         for (i, (j, js)) in r.joints.iter().zip(&r.spec.joints).enumerate() {
-            let tau = js.kp * (targets[i] - qpos[j.qpos]) - js.kd * qvel[j.dof];
-            self.torques[i] = tau.clamp(-js.torque_limit, js.torque_limit);
+            let (kp, kd) = (js.kp * self.kp_scale[i], js.kd * self.kd_scale[i]);
+            let tau = kp * (targets[i] - qpos[j.qpos]) - kd * qvel[j.dof];
+            let mut motor = js.motor();
+            motor.torque *= self.strength_scale[i];
+            self.torques[i] = motor.deliver(self.motor_model, tau, qvel[j.dof]);
         }
         let applied = self.data.qfrc_applied_mut();
         for (j, &t) in r.joints.iter().zip(&self.torques) {
@@ -182,6 +203,45 @@ impl World {
         self.data.step();
         self.physics_time += t.elapsed();
         self.health()
+    }
+
+    /// Per-joint factors on each motor's torque and on Kp and Kd (domain randomisation; all 1
+    /// for the nominal robot).
+    pub fn set_motor_scales(&mut self, strength: &[f64], kp: &[f64], kd: &[f64]) {
+        self.strength_scale.copy_from_slice(strength);
+        self.kp_scale.copy_from_slice(kp);
+        self.kd_scale.copy_from_slice(kd);
+    }
+
+    /// Every body's mass and inertia times its factor (`scale[b]`, MuJoCo body order), and the
+    /// base's centre of mass moved by `base_com_offset` (m, base frame), from the model as
+    /// loaded: a fresh robot each time it is called. MuJoCo's derived constants follow.
+    pub fn set_mass_properties(&mut self, scale: &[f64], base_com_offset: [f64; 3]) {
+        let nominal = &self.robot.model;
+        let (mass0, inertia0, ipos0) = (
+            nominal.body_mass().to_vec(),
+            nominal.body_inertia().to_vec(),
+            nominal.body_ipos().to_vec(),
+        );
+        let base = self.robot.base_body;
+        // SAFETY: plain per-body parameters; derived ones are recomputed by set_const below.
+        let model = unsafe { self.data.model_mut() };
+        for (b, &s) in scale.iter().enumerate().take(mass0.len()) {
+            model.body_mass_mut()[b] = mass0[b] * s;
+            model.body_inertia_mut()[b] = inertia0[b].map(|i| i * s);
+        }
+        let mut ipos = ipos0[base];
+        for (k, d) in base_com_offset.iter().enumerate() {
+            ipos[k] += d;
+        }
+        model.body_ipos_mut()[base] = ipos;
+        self.data.set_const();
+        self.data.forward();
+    }
+
+    /// Mass of the robot in this world's model (kg): the nominal one unless randomised.
+    pub fn mass(&self) -> f64 {
+        self.data.model().body_subtreemass()[self.robot.base_body]
     }
 
     /// Turns the spec's balance reflex off (or back on); it is on when the spec has one.
@@ -252,20 +312,31 @@ impl World {
         }
     }
 
+    /// Whether the step just taken went numerically wrong: MuJoCo flagged a bad acceleration
+    /// (and, by its auto-reset, put the robot back at the model's pose), or the state is no
+    /// longer finite. Judged afresh on every step: the flag is cleared each time it is read,
+    /// since MuJoCo's auto-reset leaves its count at 1 and a comparison with the last count
+    /// would miss every blow-up after the first.
     fn health(&mut self) -> StepHealth {
-        let bad = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number;
+        let bad = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number > 0;
         let finite = self
             .data
             .qpos()
             .iter()
             .chain(self.data.qvel())
             .all(|x| x.is_finite());
-        if bad != self.bad_qacc_seen || !finite {
-            self.bad_qacc_seen = bad;
+        if bad {
+            self.clear_bad_acceleration();
+        }
+        if bad || !finite {
             StepHealth::Unstable
         } else {
             StepHealth::Ok
         }
+    }
+
+    fn clear_bad_acceleration(&mut self) {
+        self.data.warning_mut()[mjtWarning::mjWARN_BADQACC as usize].number = 0;
     }
 
     /// Recomputes which bodies touch the ground from MuJoCo's contact list.
@@ -298,6 +369,15 @@ impl World {
         self.data.forward();
     }
 
+    /// Puts back every geom's friction as the model was loaded.
+    pub fn restore_friction(&mut self) {
+        let nominal = self.robot.model.geom_friction().to_vec();
+        // SAFETY: as in `set_friction`.
+        let model = unsafe { self.data.model_mut() };
+        model.geom_friction_mut().copy_from_slice(&nominal);
+        self.data.forward();
+    }
+
     /// Sets gravity (m/s^2), for experiments and tests.
     pub fn set_gravity(&mut self, g: Vec3) {
         self.data.model_opt_mut().gravity = g;
@@ -325,7 +405,7 @@ impl World {
         }
     }
 
-    /// The clipped torques of the last PD step, spec joint order.
+    /// The torques of the last PD step as the motors delivered them, spec joint order.
     pub fn joint_torques(&self) -> &[f64] {
         &self.torques
     }
@@ -398,7 +478,7 @@ impl World {
             )
             .map_err(|e| format!("restoring a simulation state: {e}"))?;
         self.torques.iter_mut().for_each(|t| *t = 0.0);
-        self.bad_qacc_seen = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number;
+        self.clear_bad_acceleration();
         self.data.forward();
         self.refresh_contacts();
         Ok(())

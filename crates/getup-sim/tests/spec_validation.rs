@@ -164,3 +164,38 @@ fn balance_reflex_on_an_unknown_joint_names_the_field() {
     assert_eq!(field, "balance.joints[0].name");
     assert!(msg.contains("FR_ankle"), "{msg}");
 }
+
+#[test]
+fn a_full_torque_speed_at_or_past_the_no_load_speed_is_refused() {
+    let (_, field, msg) = field_error(load_modified(
+        |s| {
+            s.replacen(
+                "torque_limit = 33.5\nvelocity_limit = 21.0",
+                "torque_limit = 33.5\nvelocity_limit = 21.0\nfull_torque_speed = 21.0",
+                1,
+            )
+        },
+        |m| m,
+    ));
+    assert_eq!(field, "joints[0].full_torque_speed (FR_hip_joint)");
+    assert!(msg.contains("velocity_limit"), "{msg}");
+}
+
+#[test]
+fn a_standing_posture_that_is_not_a_posture_is_named_with_the_choices() {
+    let (_, field, msg) = field_error(load_modified(
+        |s| {
+            s.replacen(
+                "success_height = 0.25",
+                "success_height = 0.25\nstanding_posture = \"stand\"",
+                1,
+            )
+        },
+        |m| m,
+    ));
+    assert_eq!(field, "base.standing_posture");
+    assert!(
+        msg.contains("`stand`") && msg.contains("standing, sitting"),
+        "{msg}"
+    );
+}

@@ -1,7 +1,7 @@
 //! The MuJoCo world: PD control, contacts, self-collision, pushes, friction.
 
 use getup_sim::math::quat_from_rpy;
-use getup_sim::{Robot, StepHealth, World};
+use getup_sim::{MotorModel, Robot, StepHealth, World};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -27,10 +27,80 @@ fn self_collision_is_detected_between_legs() {
     assert!(w.self_collides());
 }
 
+/// Peak speed (rad/s) of A1's front-right calf while it is driven from one end of its range to
+/// the other by a huge target, the robot lying on its back, under `model`.
+fn calf_peak_speed(model: MotorModel) -> f64 {
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    w.set_motor_model(model);
+    let mut q = standing(&r);
+    let calf = 2;
+    q[calf] = r.joints[calf].range[1];
+    w.set_pose(
+        [0.0, 0.0, 1.0],
+        quat_from_rpy(std::f64::consts::PI, 0.0, 0.0),
+        &q,
+    );
+    w.lift_to_clearance(0.0);
+    let mut t = q.clone();
+    // Far past the range's other end: Kp x error asks for hundreds of N m all the way.
+    t[calf] = r.joints[calf].range[0] - 100.0;
+    let mut v = vec![0.0; r.dof()];
+    let mut peak = 0.0f64;
+    for _ in 0..250 {
+        assert_eq!(w.pd_step(&t), StepHealth::Ok);
+        w.joint_velocities(&mut v);
+        peak = peak.max(v[calf].abs());
+    }
+    peak
+}
+
+#[test]
+fn a_joint_driven_by_a_huge_target_cannot_pass_its_no_load_speed() {
+    let no_load = a1().spec.joints[2].velocity_limit;
+    let line = calf_peak_speed(MotorModel::TorqueSpeed);
+    assert!(
+        line <= no_load * 1.01,
+        "peak {line} rad/s, no-load {no_load}"
+    );
+    assert!(line > 0.6 * no_load, "it still gets near it: {line}");
+    // Plain clipping, which the default replaced, lets it spin far faster.
+    let clipped = calf_peak_speed(MotorModel::Clip);
+    assert!(clipped > 1.3 * no_load, "clipped peak {clipped} rad/s");
+}
+
+#[test]
+fn the_motor_gives_less_torque_the_faster_the_joint_turns() {
+    let r = a1();
+    let mut w = World::new(r.clone(), 0.002);
+    let q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    // Drive the thigh hard until it turns, then compare the delivered torque with the line.
+    let mut t = q.clone();
+    t[1] = q[1] + 50.0;
+    let mut v = vec![0.0; r.dof()];
+    let js = &r.spec.joints[1];
+    for _ in 0..20 {
+        w.pd_step(&t);
+        w.joint_velocities(&mut v);
+    }
+    // The torque of the last step was set from the speed before it.
+    let before = v[1];
+    w.pd_step(&t);
+    let expected = js.torque_limit * (1.0 - before / js.velocity_limit);
+    assert!(before > 1.0, "the thigh turns: {before}");
+    assert!(
+        (w.joint_torques()[1] - expected).abs() < 1e-9,
+        "{} vs {expected}",
+        w.joint_torques()[1]
+    );
+}
+
 #[test]
 fn pd_torques_follow_the_law_and_are_clipped() {
     let r = a1();
     let mut w = World::new(r.clone(), 0.002);
+    w.set_motor_model(MotorModel::Clip);
     let q = standing(&r);
     w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
     // Small error: tau = Kp * error (velocity is zero at the first step).
@@ -239,4 +309,35 @@ fn the_balance_reflex_acts_only_on_the_feet() {
         w.pd_step(&q);
     }
     assert!(w.com_over_feet().is_none());
+}
+
+#[test]
+fn every_blow_up_is_reported_not_only_the_first() {
+    // A1 with absurd gains: MuJoCo's accelerations blow up at once, and its auto-reset puts the
+    // robot back at the model's pose, where they blow up again.
+    let dir = std::env::temp_dir().join(format!("getup-world-stiff-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1");
+    std::fs::copy(a1.join("a1.xml"), dir.join("a1.xml")).unwrap();
+    let spec = std::fs::read_to_string(a1.join("robot.toml"))
+        .unwrap()
+        .replace("kp = 100.0", "kp = 1e9")
+        .replace("torque_limit = 33.5", "torque_limit = 1e9");
+    std::fs::write(dir.join("robot.toml"), spec).unwrap();
+    let r = Arc::new(Robot::load(&dir).unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+    let mut w = World::new(r.clone(), 0.002);
+    let mut q = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    q[2] += 1.0;
+    let health: Vec<StepHealth> = (0..20).map(|_| w.pd_step(&q)).collect();
+    let unstable = health
+        .iter()
+        .filter(|h| **h == StepHealth::Unstable)
+        .count();
+    assert!(unstable >= 2, "blow-ups reported: {health:?}");
+    // After a fresh pose, the next blow-up is reported too.
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &standing(&r));
+    let again = (0..20).any(|_| w.pd_step(&q) == StepHealth::Unstable);
+    assert!(again);
 }

@@ -147,6 +147,15 @@ pub struct FeasibilityRow {
     pub power_limit: f64,
 }
 
+impl FeasibilityRow {
+    /// Peak torque and peak velocity, mean + std over the runs, at or below their limits (the
+    /// power limit is a reference only, IV.F).
+    pub fn within_limits(&self) -> bool {
+        self.torque_mean + self.torque_std <= self.torque_limit + 1e-9
+            && self.velocity_mean + self.velocity_std <= self.velocity_limit + 1e-9
+    }
+}
+
 /// Table VI/VII: per joint kind, the maximum over the joints of that kind in each run, then its
 /// mean and standard deviation over runs, beside the limits.
 pub fn feasibility(
@@ -209,12 +218,12 @@ pub fn feasibility(
 pub fn feasibility_markdown(robot: &str, rows: &[FeasibilityRow], runs: usize) -> String {
     let mut s = format!(
         "{robot}: maximum joint torque, velocity and power per run, mean +/- std over {runs} runs\n\n\
-         | joint | torque [N m] | limit | velocity [rad/s] | limit | power [W] | limit |\n\
-         |---|---|---|---|---|---|---|\n"
+         | joint | torque [N m] | limit | velocity [rad/s] | limit | power [W] | limit | within limits |\n\
+         |---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         s += &format!(
-            "| {} | {:.2} +/- {:.2} | {:.1} | {:.2} +/- {:.2} | {:.1} | {:.1} +/- {:.1} | {:.0} |\n",
+            "| {} | {:.2} +/- {:.2} | {:.1} | {:.2} +/- {:.2} | {:.1} | {:.1} +/- {:.1} | {:.0} | {} |\n",
             r.joint,
             r.torque_mean,
             r.torque_std,
@@ -224,7 +233,8 @@ pub fn feasibility_markdown(robot: &str, rows: &[FeasibilityRow], runs: usize) -
             r.velocity_limit,
             r.power_mean,
             r.power_std,
-            r.power_limit
+            r.power_limit,
+            if r.within_limits() { "yes" } else { "NO" }
         );
     }
     s

@@ -1,6 +1,8 @@
 //! Every task constant in one place, with the paper section it comes from.
 //! A run writes this out whole, so a result always says what produced it.
 
+use crate::randomize::Randomize;
+use getup_sim::MotorModel;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
@@ -71,9 +73,30 @@ pub struct TaskConfig {
     /// they pay a stand (Sigmaban: 0.85 per step squatting vs 0.99 standing); this widens the gap.
     /// 0 (the paper): off.
     pub success_bonus: f64,
+    /// How the success bonus is earned: "stance" (default) pays it while IV.E's test holds,
+    /// times how near the joints are to the standing posture
+    /// (`stance::StanceInputs::posture_closeness`) and times the square of the share of feet
+    /// on the ground (a tripod earns 56 %); "paper" pays it whole whenever IV.E's test holds
+    /// (a tripod passes). A1 runs that led here: docs/stance.md.
+    pub success_bonus_test: SuccessTest,
     /// Beyond the paper: use the robot spec's `[balance]` reflex if it has one (see
     /// `getup_sim::spec::BalanceSpec`). Off replays runs made before the reflex existed.
     pub balance_reflex: bool,
+    /// How the PD loop limits torques: "torque-speed" (default: each actuator's torque-speed
+    /// line from the robot spec, so no joint is driven past its no-load speed) or "clip" (the
+    /// torque limit at any speed, as getup did before; policies trained so say it).
+    pub motor_model: MotorModel,
+    /// Beyond the paper: domain randomisation per episode (`[task.randomize]`; every range 0,
+    /// off, by default). Evaluations switch it off unless asked (`getup eval --randomize`).
+    pub randomize: Randomize,
+}
+
+/// A test of standing: IV.E's, or the stance test (see `crate::stance`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SuccessTest {
+    Paper,
+    Stance,
 }
 
 impl Default for TaskConfig {
@@ -101,7 +124,10 @@ impl Default for TaskConfig {
             action_center_posture: Some("standing".into()),
             action_center_slope: None,
             success_bonus: 0.0,
+            success_bonus_test: SuccessTest::Stance,
             balance_reflex: true,
+            motor_model: MotorModel::TorqueSpeed,
+            randomize: Randomize::default(),
         }
     }
 }
@@ -177,6 +203,7 @@ impl TaskConfig {
                     .into(),
             );
         }
+        self.randomize.check()?;
         if self.episode_seconds <= 0.0 {
             return Err("episode_seconds must be > 0".into());
         }

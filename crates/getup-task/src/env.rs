@@ -17,10 +17,13 @@
 //! Reward: Table IV/V terms from the robot spec (see `reward`). Episode: 10 s, then truncated.
 
 use crate::action_map::JointActionMap;
+use crate::config::SuccessTest;
 use crate::config::TaskConfig;
 use crate::filter::Butterworth;
 use crate::init::InitMode;
+use crate::randomize::Draw;
 use crate::reward::{self, RewardInputs, RewardTargets, RewardTerms};
+use crate::stance::{StanceInputs, stance_steps};
 use getup_rl::{Env, Step};
 use getup_sim::math::{self, quat_from_rpy};
 use getup_sim::{Robot, StepHealth, World};
@@ -28,6 +31,27 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
 use std::sync::Arc;
+
+/// Starts `reset` draws before it gives up on a robot whose every start blows up.
+const MAX_START_DRAWS: usize = 100;
+
+/// Checks that every key posture of `robot` settles without a blow-up under `cfg`'s PD, as the
+/// starts of an episode do: a spec that is unstable at rest (say kp = 1e9) is refused here,
+/// with the posture named, instead of running episodes of a robot frozen at its model's pose.
+pub fn check_postures_settle(robot: &Arc<Robot>, cfg: &TaskConfig) -> Result<(), String> {
+    let mut env = FallRecovery::new(robot.clone(), cfg.clone(), InitMode::Ksi)?;
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    for p in &robot.spec.postures {
+        env.reset_to_posture(&p.name, &mut obs).map_err(|e| {
+            format!(
+                "{}: {e} (MuJoCo's accelerations blew up while it settled; PD gains or torque \
+                 limits too large for the physics step?)",
+                robot.spec_path.display()
+            )
+        })?;
+    }
+    Ok(())
+}
 
 /// Observation size for a robot: Table I.
 pub fn observation_size(robot: &Robot) -> usize {
@@ -91,6 +115,20 @@ pub struct FallRecovery {
     action_maps: Vec<JointActionMap>,
     /// A force on the base during part of each episode (robustness test IV.E.3).
     push: Option<Push>,
+    /// The standing posture's joint angles: the stance test's reference.
+    standing_joints: Vec<f64>,
+    /// Policy steps in a row, up to now, that the stance test has held.
+    stance_streak: usize,
+    /// `reset` found no start that stayed stable: the episode's first step reports it.
+    start_failed: bool,
+    /// This episode's domain randomisation (`TaskConfig::randomize`), if on.
+    draw: Option<Draw>,
+    /// The observation noise's stream (seeded per episode).
+    noise_rng: ChaCha8Rng,
+    /// PD targets of the last physics steps, newest last (the physics-step latency).
+    delayed_targets: VecDeque<Vec<f64>>,
+    /// The policy's previous targets (the policy-step latency).
+    previous_commanded: Vec<f64>,
     /// Starts failed from, kept for replay (`TaskConfig::failed_start_replay`), oldest first.
     failed_starts: VecDeque<KeptStart>,
     /// This episode's start, while it may still join `failed_starts`.
@@ -179,10 +217,23 @@ impl FallRecovery {
                 center_slope: cfg.action_center_slope,
             })
             .collect();
+        let standing_joints = robot
+            .spec
+            .posture(&robot.spec.base.standing_posture)
+            .map(|p| p.joints.clone())
+            .ok_or_else(|| "the spec has no standing posture".to_string())?;
         let mut world = World::new(robot, cfg.timestep());
         world.set_balance_reflex(cfg.balance_reflex);
+        world.set_motor_model(cfg.motor_model);
         Ok(FallRecovery {
             action_maps,
+            standing_joints,
+            stance_streak: 0,
+            start_failed: false,
+            draw: None,
+            noise_rng: ChaCha8Rng::seed_from_u64(0),
+            delayed_targets: VecDeque::new(),
+            previous_commanded: vec![0.0; n],
             push: None,
             failed_starts: VecDeque::new(),
             episode_start: None,
@@ -382,6 +433,38 @@ impl FallRecovery {
         }
     }
 
+    /// What the stance test looks at in the current state (true state, as `status`).
+    pub fn stance_inputs(&self) -> StanceInputs {
+        let w = &self.world;
+        let r = &w.robot;
+        let contacts = w.ground_contacts();
+        let mut q = vec![0.0; r.dof()];
+        w.joint_positions(&mut q);
+        let offsets = q
+            .iter()
+            .zip(&self.standing_joints)
+            .map(|(a, b)| (a - b).abs());
+        let joint_offset = offsets.clone().fold(0.0f64, f64::max);
+        let joint_rms = (offsets.map(|d| d * d).sum::<f64>() / q.len().max(1) as f64).sqrt();
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        StanceInputs {
+            success: self.status().success,
+            all_feet_down: r.feet.iter().all(|&b| contacts[b]),
+            feet_down: r.feet.iter().filter(|&&b| contacts[b]).count() as f64
+                / r.feet.len().max(1) as f64,
+            joint_offset,
+            joint_rms,
+            speed: norm(w.base_linear_velocity_world()),
+            turn_rate: norm(w.base_angular_velocity_body()),
+        }
+    }
+
+    /// Whether the stance test has held at every policy step of the last `STANCE_SECONDS` (at
+    /// the end of an episode: whether it ended standing on all feet, still).
+    pub fn stance_held(&self) -> bool {
+        self.stance_streak >= stance_steps(self.cfg.policy_hz)
+    }
+
     fn reward_inputs(&self) -> RewardInputs {
         let w = &self.world;
         let r = &w.robot;
@@ -507,15 +590,71 @@ impl FallRecovery {
     /// the targets the start posture was held with (so a "hold" policy keeps it).
     fn start_episode(&mut self, obs: &mut [f32]) {
         self.commanded.copy_from_slice(&self.targets);
+        self.previous_commanded.copy_from_slice(&self.targets);
+        self.delayed_targets.clear();
+        self.delayed_targets.push_back(self.targets.clone());
         self.action_filter.reset(&self.targets);
         self.observe_raw();
         self.state_filter.reset(&self.raw);
         self.filtered.copy_from_slice(&self.raw);
         self.steps = 0;
+        self.stance_streak = 0;
         self.last_reward = RewardTerms::default();
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
         }
+        self.cfg
+            .randomize
+            .add_noise(&self.layout, &mut self.noise_rng, obs);
+    }
+
+    /// This episode's domain randomisation, if `TaskConfig::randomize` is on.
+    pub fn randomization(&self) -> Option<&Draw> {
+        self.draw.as_ref()
+    }
+
+    /// Makes this world the robot of `draw` (None: the nominal robot), before a start is placed.
+    fn apply_draw(&mut self, draw: Option<Draw>) {
+        let n = self.world.robot.dof();
+        match &draw {
+            Some(d) => {
+                self.world
+                    .set_mass_properties(&d.mass_scale, d.base_com_offset);
+                self.world
+                    .set_motor_scales(&d.strength_scale, &d.kp_scale, &d.kd_scale);
+                if let Some(mu) = d.friction {
+                    self.world.set_friction(mu);
+                }
+            }
+            None if self.draw.is_some() => {
+                let ones = vec![1.0; self.world.robot.nbody()];
+                self.world.set_mass_properties(&ones, [0.0; 3]);
+                self.world
+                    .set_motor_scales(&vec![1.0; n], &vec![1.0; n], &vec![1.0; n]);
+                if self.draw.as_ref().is_some_and(|d| d.friction.is_some()) {
+                    self.world.restore_friction();
+                }
+            }
+            None => {}
+        }
+        self.draw = draw;
+    }
+
+    /// Draws this episode's robot from `seed` when randomisation is on.
+    fn randomize_for(&mut self, seed: u64) {
+        let r = &self.cfg.randomize;
+        if r.is_off() {
+            return;
+        }
+        let draw = r.draw(
+            seed,
+            self.world.robot.nbody(),
+            self.world.robot.dof(),
+            self.cfg.episode_seconds,
+            self.world.robot.total_mass,
+        );
+        self.noise_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x4E01_5E);
+        self.apply_draw(Some(draw));
     }
 
     /// [`Env::step`], calling `each_physics_step` with the world after every physics step (for
@@ -526,18 +665,56 @@ impl FallRecovery {
         obs: &mut [f32],
         mut each_physics_step: impl FnMut(&World),
     ) -> Step {
-        for (i, &a) in action.iter().enumerate().take(self.commanded.len()) {
-            self.commanded[i] = self.action_to_target(i, a as f64);
+        if self.start_failed {
+            obs.iter_mut().for_each(|o| *o = 0.0);
+            self.steps += 1;
+            return Step {
+                unstable: true,
+                terminated: true,
+                ..Default::default()
+            };
         }
+        let (physics_latency, policy_latency) = self.draw.as_ref().map_or((0, 0), |d| {
+            (d.physics_latency_steps, d.policy_latency_steps)
+        });
+        let mut new = std::mem::take(&mut self.commanded);
+        for (i, &a) in action.iter().enumerate().take(new.len()) {
+            new[i] = self.action_to_target(i, a as f64);
+        }
+        if policy_latency > 0 {
+            // This step acts on the previous action; this one waits for the next step.
+            std::mem::swap(&mut new, &mut self.previous_commanded);
+        }
+        self.commanded = new;
+        let random_push = self.draw.as_ref().and_then(|d| d.push);
         let substeps = self.cfg.substeps();
         for k in 0..substeps {
-            if let Some(push) = self.push {
+            if self.push.is_some() || random_push.is_some() {
                 let t = (self.steps * substeps + k) as f64 * self.cfg.timestep();
-                let force = if push.active(t) { push.force } else { [0.0; 3] };
+                let mut force = match self.push {
+                    Some(p) if p.active(t) => p.force,
+                    _ => [0.0; 3],
+                };
+                if let Some((start, duration, f)) = random_push
+                    && t >= start
+                    && t < start + duration
+                {
+                    (0..3).for_each(|i| force[i] += f[i]);
+                }
                 self.world.set_base_force(force);
             }
             self.action_filter.apply(&self.commanded, &mut self.targets);
-            if self.world.pd_step(&self.targets) == StepHealth::Unstable {
+            let health = if physics_latency > 0 {
+                self.delayed_targets.push_back(self.targets.clone());
+                while self.delayed_targets.len() > physics_latency + 1 {
+                    self.delayed_targets.pop_front();
+                }
+                let oldest = self.delayed_targets.front().expect("just pushed").clone();
+                self.world.pd_step(&oldest)
+            } else {
+                self.world.pd_step(&self.targets)
+            };
+            if health == StepHealth::Unstable {
                 obs.iter_mut().for_each(|o| *o = 0.0);
                 self.steps += 1;
                 // A start that blew up is not one to learn standing from.
@@ -560,14 +737,30 @@ impl FallRecovery {
             &self.reward_inputs(),
         );
         let success = self.status().success;
+        let stance = self.stance_inputs();
+        self.stance_streak = if stance.holds() {
+            self.stance_streak + 1
+        } else {
+            0
+        };
         if self.cfg.success_bonus > 0.0 {
-            let bonus = if success { self.cfg.success_bonus } else { 0.0 };
+            let earned = match (success, self.cfg.success_bonus_test) {
+                (false, _) => 0.0,
+                (true, SuccessTest::Paper) => 1.0,
+                (true, SuccessTest::Stance) => {
+                    stance.posture_closeness() * stance.feet_down * stance.feet_down
+                }
+            };
+            let bonus = earned * self.cfg.success_bonus;
             self.last_reward.terms.push(("success_bonus", bonus));
             self.last_reward.total += bonus;
         }
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
         }
+        self.cfg
+            .randomize
+            .add_noise(&self.layout, &mut self.noise_rng, obs);
         let truncated = self.steps >= self.cfg.episode_steps();
         if truncated {
             self.end_episode(success);
@@ -601,6 +794,9 @@ impl FallRecovery {
     pub fn reset_to_posture(&mut self, name: &str, obs: &mut [f32]) -> Result<(), String> {
         let i = self.posture_index(name)?;
         self.episode_start = None;
+        self.start_failed = false;
+        // The test rollout and key-posture probes run on the nominal robot.
+        self.apply_draw(None);
         if !self.place_posture(i, None) {
             return Err(format!("posture `{name}` is unstable in simulation"));
         }
@@ -624,6 +820,7 @@ impl FallRecovery {
             return Err(format!("edge share {t} must lie in [0, 1]"));
         }
         self.episode_start = None;
+        self.start_failed = false;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         if !self.place_on_edge(i, j, t, &mut rng) {
             return Err(format!("{from}~{to} at {t} is unstable in simulation"));
@@ -645,6 +842,8 @@ impl Env for FallRecovery {
     fn reset(&mut self, seed: u64, obs: &mut [f32]) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         self.episode_start = None;
+        self.start_failed = false;
+        self.randomize_for(seed);
         // No draw without the replay, so seeded runs stay as they were.
         let replay = self.cfg.failed_start_replay;
         if replay > 0.0 && rng.random_bool(replay) && self.replay_failed_start(&mut rng) {
@@ -652,7 +851,8 @@ impl Env for FallRecovery {
             return;
         }
         // A start that goes unstable while settling is redrawn from the same stream.
-        for _ in 0..100 {
+        let mut placed = false;
+        for _ in 0..MAX_START_DRAWS {
             let random_fall = match &self.init {
                 InitMode::Rsi => true,
                 InitMode::KsiRsi => rng.random_bool(0.5),
@@ -694,8 +894,17 @@ impl Env for FallRecovery {
                 }
             };
             if ok {
+                placed = true;
                 break;
             }
+        }
+        if !placed {
+            // Nothing to learn from and nothing to show: the first step reports the episode
+            // as unstable, and the observation is zeros, never the broken state.
+            self.start_failed = true;
+            self.steps = 0;
+            obs.iter_mut().for_each(|o| *o = 0.0);
+            return;
         }
         if replay > 0.0 {
             self.episode_start = Some(KeptStart {

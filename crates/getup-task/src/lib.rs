@@ -7,9 +7,13 @@ pub mod config;
 pub mod env;
 pub mod filter;
 pub mod init;
+pub mod randomize;
 pub mod reward;
+pub mod stance;
 
 pub use action_map::JointActionMap;
-pub use config::TaskConfig;
-pub use env::{FallRecovery, KeptStart, ObsLayout, Push, Status, observation_size};
+pub use config::{SuccessTest, TaskConfig};
+pub use env::{
+    FallRecovery, KeptStart, ObsLayout, Push, Status, check_postures_settle, observation_size,
+};
 pub use init::{InitMode, POSTURE_JITTER};

@@ -124,8 +124,10 @@ fn reward_is_near_max_standing_and_low_supine() {
 #[test]
 fn success_bonus_is_paid_only_while_the_stand_succeeds() {
     let mut obs = vec![0.0f32; 45];
+    // IV.E's bonus, paid whole (the stance bonus: the test after next).
     let cfg = TaskConfig {
         success_bonus: 0.5,
+        success_bonus_test: getup_task::SuccessTest::Paper,
         ..TaskConfig::default()
     };
     for (name, paid) in [("standing", 0.5), ("supine", 0.0)] {
@@ -168,6 +170,79 @@ fn success_at_standing_and_not_when_lying() {
         let s = hold(&mut e, 10, &mut obs);
         assert_eq!(s.success, name == "standing", "{name}: {:?}", e.status());
     }
+}
+
+/// Standing with the front thighs 0.45 rad forward and the rear ones 0.45 rad back: feet down,
+/// IV.E's success, a long stance.
+fn splayed(e: &FallRecovery) -> Vec<f32> {
+    let mut a = e.hold_action();
+    for (thigh, q) in [(1, 0.35), (4, 0.35), (7, 1.25), (10, 1.25)] {
+        a[thigh] = e.target_to_action(thigh, q) as f32;
+    }
+    a
+}
+
+#[test]
+fn the_stance_test_passes_a_held_stand_after_2_s_and_fails_wide_legs_and_a_lifted_foot() {
+    let mut obs = vec![0.0f32; 45];
+    let mut e = env(InitMode::Posture("standing".into()));
+    e.reset(0, &mut obs);
+    hold(&mut e, 49, &mut obs);
+    assert!(!e.stance_held(), "49 steps are under 2 s");
+    hold(&mut e, 1, &mut obs);
+    assert!(e.stance_held(), "{:?}", e.stance_inputs());
+    let wide = splayed(&e);
+    let mut s = getup_rl::Step::default();
+    for _ in 0..50 {
+        s = e.step(&wide, &mut obs);
+    }
+    let inputs = e.stance_inputs();
+    assert!(s.success && inputs.all_feet_down, "{inputs:?}");
+    assert!(inputs.joint_offset > 0.35 && !e.stance_held(), "{inputs:?}");
+    // A foot lifted off the ground.
+    let mut e = env(InitMode::Posture("standing".into()));
+    e.reset(0, &mut obs);
+    let mut lifted = e.hold_action();
+    lifted[1] = e.target_to_action(1, 1.6) as f32;
+    lifted[2] = e.target_to_action(2, -2.6) as f32;
+    hold(&mut e, 50, &mut obs);
+    e.step(&lifted, &mut obs);
+    e.step(&lifted, &mut obs);
+    assert!(!e.stance_inputs().all_feet_down && !e.stance_held());
+    // Sitting is no stance either.
+    let mut sit = env(InitMode::Posture("sitting".into()));
+    sit.reset(0, &mut obs);
+    hold(&mut sit, 60, &mut obs);
+    assert!(!sit.stance_held());
+}
+
+#[test]
+fn the_stance_bonus_falls_with_the_distance_from_standing_the_paper_bonus_does_not() {
+    let mut obs = vec![0.0f32; 45];
+    let mut bonus = |test: getup_task::SuccessTest, wide: bool| {
+        let cfg = TaskConfig {
+            success_bonus: 0.5,
+            success_bonus_test: test,
+            ..TaskConfig::default()
+        };
+        let mut e = FallRecovery::new(a1(), cfg, InitMode::Posture("standing".into())).unwrap();
+        e.reset(0, &mut obs);
+        let a = if wide { splayed(&e) } else { e.hold_action() };
+        for _ in 0..50 {
+            e.step(&a, &mut obs);
+        }
+        assert!(e.status().success, "{:?}", e.status());
+        let (name, paid) = *e.last_reward().terms.last().unwrap();
+        assert_eq!(name, "success_bonus");
+        paid
+    };
+    use getup_task::SuccessTest::{Paper, Stance};
+    let held = bonus(Stance, false);
+    assert!(held > 0.49, "{held}");
+    let wide = bonus(Stance, true);
+    assert!(wide > 0.0 && wide < 0.45, "{wide}");
+    assert_eq!(bonus(Paper, true), 0.5);
+    assert_eq!(bonus(Paper, false), 0.5);
 }
 
 #[test]

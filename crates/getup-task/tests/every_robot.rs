@@ -2,7 +2,7 @@
 //! rests in each key posture, and is judged successful only when standing.
 
 use getup_rl::Env;
-use getup_sim::Robot;
+use getup_sim::{MotorModel, Robot};
 use getup_task::{FallRecovery, InitMode, TaskConfig, observation_size};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -191,8 +191,18 @@ fn holding_standing_raises_the_large_quadrupeds_from_prone() {
 
 /// Steps from the episode's start with PD targets moved linearly from posture `from` to posture
 /// `to` over `seconds`, then held; true when the last of 10 s succeeds.
-fn ramp_succeeds(robot: &Arc<Robot>, from: &str, to: &str, seconds: f64) -> bool {
-    let mut e = env(robot, from);
+fn ramp_succeeds(
+    robot: &Arc<Robot>,
+    from: &str,
+    to: &str,
+    seconds: f64,
+    motor: MotorModel,
+) -> bool {
+    let cfg = TaskConfig {
+        motor_model: motor,
+        ..TaskConfig::default()
+    };
+    let mut e = FallRecovery::new(robot.clone(), cfg, InitMode::Posture(from.into())).unwrap();
     let mut obs = vec![0.0f32; e.obs_dim()];
     e.reset(0, &mut obs);
     let (a, b) = (posture_action(&e, from), posture_action(&e, to));
@@ -209,16 +219,26 @@ fn ramp_succeeds(robot: &Arc<Robot>, from: &str, to: &str, seconds: f64) -> bool
 #[test]
 fn humanoids_rise_from_squatting_when_the_targets_move_slowly_and_fall_when_they_jump() {
     // The top of the graph is within the robots' strength and balance: what a policy must
-    // learn is the timing (a jump of the targets throws both over backwards).
+    // learn is the timing. With plain torque clipping a jump of the targets throws both over
+    // backwards; their motors' torque-speed lines slow the jump down.
     for name in ["sigmaban", "valkyrie"] {
         let r = load(name);
+        for motor in [MotorModel::TorqueSpeed, MotorModel::Clip] {
+            assert!(
+                ramp_succeeds(&r, "squatting", "standing", 4.0, motor),
+                "{name}, {motor:?}: a 4-s ramp from squatting to standing does not stand"
+            );
+        }
         assert!(
-            ramp_succeeds(&r, "squatting", "standing", 4.0),
-            "{name}: a 4-s ramp from squatting to standing does not stand"
-        );
-        assert!(
-            !ramp_succeeds(&r, "squatting", "standing", 0.0),
+            !ramp_succeeds(&r, "squatting", "standing", 0.0, MotorModel::Clip),
             "{name}: jumping to the standing targets stands"
+        );
+        // Measured: Sigmaban's MX-106 line (4.7 rad/s) slows the jump into a stand; Valkyrie
+        // still goes over.
+        assert_eq!(
+            ramp_succeeds(&r, "squatting", "standing", 0.0, MotorModel::TorqueSpeed),
+            name == "sigmaban",
+            "{name}: a jump to standing under the torque-speed lines"
         );
     }
 }

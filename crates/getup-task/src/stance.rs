@@ -1,0 +1,118 @@
+//! The stance test (beyond the paper): standing as a robot builder means it. IV.E's test
+//! accepts a robot on three legs, or one still rocking; this one asks, at every policy step of
+//! the episode's last `STANCE_SECONDS`, that
+//! - IV.E's success holds,
+//! - every foot touches the ground,
+//! - every joint is within `STANCE_JOINT_TOLERANCE` of the robot's standing posture,
+//! - the base is nearly still: speed below `STANCE_MAX_SPEED`, turn rate below
+//!   `STANCE_MAX_TURN_RATE`.
+
+/// How long the stance must hold at the end of the episode (s).
+pub const STANCE_SECONDS: f64 = 2.0;
+/// Largest joint offset from the standing posture (rad): 20 degrees.
+pub const STANCE_JOINT_TOLERANCE: f64 = 0.35;
+/// Largest base speed (m/s) and turn rate (rad/s) of a robot standing still.
+pub const STANCE_MAX_SPEED: f64 = 0.2;
+pub const STANCE_MAX_TURN_RATE: f64 = 0.5;
+/// The RMS joint offset (rad) at which the stance bonus's pull towards the standing posture has
+/// fallen to exp(-2): wide, so that a policy standing in another posture still feels it.
+pub const POSTURE_BONUS_WIDTH: f64 = 0.7;
+
+/// What the stance test looks at in one state.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StanceInputs {
+    /// IV.E's success in this state.
+    pub success: bool,
+    pub all_feet_down: bool,
+    /// Largest |q - q_standing| over the joints (rad).
+    pub joint_offset: f64,
+    /// Root mean square of q - q_standing over the joints (rad).
+    pub joint_rms: f64,
+    /// Share of the feet on the ground.
+    pub feet_down: f64,
+    /// Base linear speed (m/s) and angular speed (rad/s).
+    pub speed: f64,
+    pub turn_rate: f64,
+}
+
+impl StanceInputs {
+    /// How near the joints are to the standing posture, in (0, 1]: the RBF of eq. (4),
+    /// exp(-2 (rms / `POSTURE_BONUS_WIDTH`)^2), 1 at the posture, 0.36 at 0.5 rad rms. It shapes
+    /// the stance bonus (`TaskConfig::success_bonus_test`). Measured on A1 (65-95 episodes
+    /// each): a bonus paid only when the whole stance test held was never earned; one shaped
+    /// by the posture alone left a foot in the air; one gated on every foot down with an RBF as
+    /// narrow as the stance tolerance (0.02 at the 0.48 rad rms the policy stood at) gave no
+    /// pull towards the posture.
+    pub fn posture_closeness(&self) -> f64 {
+        (-2.0 * (self.joint_rms / POSTURE_BONUS_WIDTH).powi(2)).exp()
+    }
+
+    /// The stance holds in this state.
+    pub fn holds(&self) -> bool {
+        self.success
+            && self.all_feet_down
+            && self.joint_offset <= STANCE_JOINT_TOLERANCE
+            && self.speed <= STANCE_MAX_SPEED
+            && self.turn_rate <= STANCE_MAX_TURN_RATE
+    }
+}
+
+/// Policy steps in a row the stance must hold to pass, at `policy_hz`.
+pub fn stance_steps(policy_hz: f64) -> usize {
+    (STANCE_SECONDS * policy_hz).round() as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn standing() -> StanceInputs {
+        StanceInputs {
+            success: true,
+            all_feet_down: true,
+            joint_offset: 0.1,
+            joint_rms: 0.05,
+            feet_down: 1.0,
+            speed: 0.01,
+            turn_rate: 0.01,
+        }
+    }
+
+    #[test]
+    fn each_condition_alone_fails_the_stance() {
+        assert!(standing().holds());
+        let cases = [
+            StanceInputs {
+                success: false,
+                ..standing()
+            },
+            StanceInputs {
+                all_feet_down: false,
+                ..standing()
+            },
+            StanceInputs {
+                joint_offset: 0.5,
+                ..standing()
+            },
+            StanceInputs {
+                speed: 0.5,
+                ..standing()
+            },
+            StanceInputs {
+                turn_rate: 1.0,
+                ..standing()
+            },
+        ];
+        for c in cases {
+            assert!(!c.holds(), "{c:?}");
+        }
+        assert_eq!(stance_steps(25.0), 50);
+        let at = |rms: f64| StanceInputs {
+            joint_rms: rms,
+            ..standing()
+        };
+        assert_eq!(at(0.0).posture_closeness(), 1.0);
+        assert!((at(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
+        assert!(at(0.1).posture_closeness() > at(0.2).posture_closeness());
+    }
+}
