@@ -12,11 +12,11 @@ $getup robots
 out="runs/demo-$(date +%Y%m%d-%H%M%S)"
 $getup train --robot a1 --init ksi --seed 0 --out "$out" --minutes "$minutes"
 $getup render --policy "$out/policy" --init posture:supine --out "$out/supine.gif" --strip "$out/supine.png"
-$getup eval --policy "$out/policy" --runs 6 | tail -n 1
+$getup eval --policy "$out/policy" --runs 6 | tail -n 2
 echo "learning curve: $out/curve.png, video: $out/supine.gif, snapshots: $out/supine.png"
 if [ -f results/a1-ksi/policy/policy.json ]; then
   $getup render --policy results/a1-ksi/policy --init posture:supine --out "$out/committed-supine.gif" \
     --strip "$out/committed-supine.png"
-  $getup eval --policy results/a1-ksi/policy --runs 6 | tail -n 1
+  $getup eval --policy results/a1-ksi/policy --runs 6 | tail -n 2
   echo "committed policy: $out/committed-supine.gif"
 fi

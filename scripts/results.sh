@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 getup=target/release/getup
 [ -x "$getup" ] || cargo build --release -p getup-cli
 a1=results/a1-ksi/policy
-$getup eval --policy "$a1" --runs 60 --json results/a1-ksi/eval-rsi-60.json | tail -n 1
+$getup eval --policy "$a1" --runs 60 --json results/a1-ksi/eval-rsi-60.json | grep -E "success rate|on all feet|by start"
 for sweep in terrain friction push; do
   $getup robustness --policy "$a1" --sweep "$sweep" --runs 20 --out results/a1-ksi/robustness
 done
@@ -23,9 +23,9 @@ $getup analyze --policy "$sm" --runs 10 --out results/spotmicro/analysis
 for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
   p="results/$robot/policy"
   [ -f "$p/policy.json" ] || continue
-  $getup eval --policy "$p" --runs 60 --json "results/$robot/eval-rsi-60.json" | tail -n 1
+  $getup eval --policy "$p" --runs 60 --json "results/$robot/eval-rsi-60.json" | grep -E "success rate|on all feet|by start"
   if [ -f "results/$robot/last-policy/policy.json" ]; then
-    $getup eval --policy "results/$robot/last-policy" --runs 60 --json "results/$robot/eval-last-rsi-60.json" | tail -n 1
+    $getup eval --policy "results/$robot/last-policy" --runs 60 --json "results/$robot/eval-last-rsi-60.json" | grep -E "success rate|on all feet|by start"
   fi
   # Snapshots only in results/ (GIFs of every robot would weigh the repository down).
   mkdir -p runs
@@ -34,7 +34,7 @@ for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
 done
 # Sigmaban with the balance reflex (its own folder beside the pre-reflex run).
 sr=results/sigmaban/reflex
-$getup eval --policy "$sr/policy" --runs 60 --json "$sr/eval-last-rsi-60.json" | tail -n 1
+$getup eval --policy "$sr/policy" --runs 60 --json "$sr/eval-last-rsi-60.json" | grep -E "success rate|on all feet|by start"
 $getup render --policy "$sr/policy" --init posture:squatting --seconds 3 --fps 10 --out runs/sigmaban-squatting.gif \
   --strip "$sr/squatting.png" --strip-frames 5 --width 320 --height 240
 
@@ -42,11 +42,11 @@ $getup render --policy "$sr/policy" --init posture:squatting --seconds 3 --fps 1
 # (results/sigmaban/reflex-long): random falls, every key posture (10 jittered starts each), strips.
 sl=results/sigmaban/reflex-long
 for p in policy best; do
-  $getup eval --policy "$sl/$p" --runs 60 --json "$sl/eval-$p-rsi-60.json" | tail -n 1
+  $getup eval --policy "$sl/$p" --runs 60 --json "$sl/eval-$p-rsi-60.json" | grep -E "success rate|on all feet|by start"
 done
 for p in policy best; do
   for posture in standing squatting half_kneeling kneeling sitting prone supine left_side right_side; do
-    echo "$p from $posture: $($getup eval --policy "$sl/$p" --runs 10 --init "posture:$posture" | tail -n 1)"
+    echo "$p from $posture: $($getup eval --policy "$sl/$p" --runs 10 --init "posture:$posture" | grep "success rate")"
   done
 done > "$sl/key-postures.txt"
 $getup plot --curves "$sl" --y stood_from --out "$sl/stood-from.png"
@@ -55,12 +55,12 @@ $getup render --policy "$sl/best" --init posture:half_kneeling --seconds 3 --fps
 # The quadrupeds with configs/replay-bonus.toml (README, "B1, a third time"): 60 and 200 falls,
 # and the validation curves against the earlier runs.
 for d in results/b1 results/jueying_pro results/a1-replay-bonus results/spotmicro-replay-bonus; do
-  $getup eval --policy "$d/policy" --runs 200 --json "$d/eval-rsi-200.json" | tail -n 1
+  $getup eval --policy "$d/policy" --runs 200 --json "$d/eval-rsi-200.json" | grep -E "success rate|on all feet|by start"
 done
 for d in results/a1-replay-bonus results/spotmicro-replay-bonus; do
-  $getup eval --policy "$d/policy" --runs 60 --json "$d/eval-rsi-60.json" | tail -n 1
-  $getup eval --policy "$d/last-policy" --runs 60 --json "$d/eval-last-rsi-60.json" | tail -n 1
-  $getup eval --policy "$d/last-policy" --runs 200 --json "$d/eval-last-rsi-200.json" | tail -n 1
+  $getup eval --policy "$d/policy" --runs 60 --json "$d/eval-rsi-60.json" | grep -E "success rate|on all feet|by start"
+  $getup eval --policy "$d/last-policy" --runs 60 --json "$d/eval-last-rsi-60.json" | grep -E "success rate|on all feet|by start"
+  $getup eval --policy "$d/last-policy" --runs 200 --json "$d/eval-last-rsi-200.json" | grep -E "success rate|on all feet|by start"
 done
 $getup plot --curves results/b1/mix-run results/b1/replay-run results/b1 \
   --labels "ksi+rsi (before)" "+ failed-start replay" "+ replay + success bonus 0.5" --x episodes \
@@ -78,6 +78,6 @@ $getup plot --curves results/a1-ksi results/spotmicro results/b1 results/jueying
 ss=results/spotmicro-seeds
 six="results/spotmicro-replay-bonus/policy $(for s in 1 2 3 4 5; do echo "$ss/best-seed$s"; done)"
 # shellcheck disable=SC2086
-$getup eval --policy $six --runs 60 --json "$ss/eval-best-rsi-60x6.json" | tail -n 1
+$getup eval --policy $six --runs 60 --json "$ss/eval-best-rsi-60x6.json" | grep -E "success rate|on all feet|by start"
 # A1's second seed (README, after "Six Spotmicro policies").
-$getup eval --policy results/a1-seed1/best --runs 200 --json results/a1-seed1/eval-best-rsi-200.json | tail -n 1
+$getup eval --policy results/a1-seed1/best --runs 200 --json results/a1-seed1/eval-best-rsi-200.json | grep -E "success rate|on all feet|by start"

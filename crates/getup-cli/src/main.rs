@@ -201,6 +201,7 @@ enum Command {
 /// Which robot, how its episodes start, and the seed: shared by `rollout` and `train`.
 #[derive(clap::Args)]
 struct StartArgs {
+    /// A bundled robot's name (`getup robots`) or a robot folder (its MJCF + robot.toml).
     #[arg(long, default_value = "a1")]
     robot: String,
     /// ksi, ksi-a, ksi-b, rsi, ksi+rsi (half random falls, beyond the paper) or posture:<name>

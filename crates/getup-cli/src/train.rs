@@ -525,6 +525,22 @@ pub fn train(
             if b > a { b } else { a }
         },
     );
+    eprintln!(
+        "{}: training {} ({}), {} environments, {} samples per episode{}",
+        out.display(),
+        robot.name(),
+        cfg.init,
+        cfg.learner.num_envs,
+        cfg.samples_per_episode,
+        if learner.transitions < cfg.learner.warmup_steps as u64 {
+            format!(
+                "; the first {} samples are the warm-up, before any update",
+                cfg.learner.warmup_steps
+            )
+        } else {
+            String::new()
+        }
+    );
     // The episode of the checkpoint on disk (None: none written by this process yet).
     let mut saved_at = if resume { rows.len() } else { usize::MAX };
     stop_on_signals();
@@ -559,14 +575,14 @@ pub fn train(
             &mut eval_envs,
             &sampler,
             &learner.normalizer,
+            // A posture that blows up (checked at load, so rare) gives an unstable rollout,
+            // which counts as a failure.
             |i, e: &mut FallRecovery, o: &mut [f32]| match i {
-                0 => e
-                    .reset_to_posture(&test_posture, o)
-                    .expect("test posture exists"),
+                0 => e.reset_to_posture(&test_posture, o).unwrap_or(()),
                 k if falls.contains(&k) => e.reset(VALIDATION_SEED_BASE + k as u64 - 1, o),
                 k => e
                     .reset_to_posture(&postures[k - falls.end], o)
-                    .expect("key posture exists"),
+                    .unwrap_or(()),
             },
         );
         let (test_return, test_success, _) = results[0];
@@ -666,8 +682,8 @@ pub fn train(
             },
             row.alpha
         );
-        // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per checkpoint.
-        if !bar_visible && row.episode.is_multiple_of(cfg.checkpoint_every) {
+        // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per episode.
+        if !bar_visible {
             let minutes = row.wall_seconds / 60.0;
             eprintln!("{minutes:.1} min, episode {}: {message}", row.episode);
         }
@@ -687,6 +703,12 @@ pub fn train(
             best = row_score;
             write_atomically(&out.join("best"), |d| save_policy(d, &learner.sac, &meta))
                 .map_err(anyhow::Error::msg)?;
+            let line = format!("best/ is now episode {}'s policy", rows.len());
+            if bar_visible {
+                bar.println(line);
+            } else {
+                eprintln!("{line}");
+            }
         }
         // After the first episode too, so that a run killed early is resumable.
         if rows.len() % cfg.checkpoint_every == 0 || rows.len() == 1 {

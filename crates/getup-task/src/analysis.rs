@@ -137,6 +137,8 @@ pub struct FeasibilityRow {
     pub joint: String,
     pub torque_mean: f64,
     pub torque_std: f64,
+    /// The largest peak torque of any run.
+    pub torque_max: f64,
     pub torque_limit: f64,
     pub velocity_mean: f64,
     pub velocity_std: f64,
@@ -148,10 +150,10 @@ pub struct FeasibilityRow {
 }
 
 impl FeasibilityRow {
-    /// Peak torque and peak velocity, mean + std over the runs, at or below their limits (the
-    /// power limit is a reference only, IV.F).
+    /// Every run's peak torque at or below the limit, and the peak velocity's mean + std over
+    /// the runs at or below its limit (the power limit is a reference only, IV.F).
     pub fn within_limits(&self) -> bool {
-        self.torque_mean + self.torque_std <= self.torque_limit + 1e-9
+        self.torque_max <= self.torque_limit + 1e-9
             && self.velocity_mean + self.velocity_std <= self.velocity_limit + 1e-9
     }
 }
@@ -187,7 +189,9 @@ pub fn feasibility(
                     .map(|r| members.iter().map(|&j| pick(r)[j]).fold(0.0, f64::max))
                     .collect()
             };
-            let (tm, ts) = stats(&per_run(&|r| &r.torque));
+            let torques = per_run(&|r| &r.torque);
+            let (tm, ts) = stats(&torques);
+            let torque_max = torques.iter().copied().fold(0.0, f64::max);
             let (vm, vs) = stats(&per_run(&|r| &r.velocity));
             let (pm, ps) = stats(&per_run(&|r| &r.power));
             let tl = members
@@ -202,6 +206,7 @@ pub fn feasibility(
                 joint: kind,
                 torque_mean: tm,
                 torque_std: ts,
+                torque_max,
                 torque_limit: tl,
                 velocity_mean: vm,
                 velocity_std: vs,
@@ -328,5 +333,18 @@ mod tests {
         assert!((knee.power_mean - 5.0).abs() < 1e-12, "{knee:?}");
         let md = feasibility_markdown("test", &rows, 2);
         assert!(md.contains("| hip | 4.00 +/- 1.00 | 10.0 |"), "{md}");
+        // Within limits: every peak torque at most the limit, velocity mean + std too.
+        assert_eq!(hip.torque_max, 5.0);
+        assert!(hip.within_limits() && md.contains("| yes |"));
+        let over = FeasibilityRow {
+            velocity_std: 7.0,
+            ..hip.clone()
+        };
+        assert!(!over.within_limits(), "1.5 + 7 > 8 rad/s");
+        let strained = FeasibilityRow {
+            torque_max: 10.5,
+            ..hip.clone()
+        };
+        assert!(!strained.within_limits());
     }
 }

@@ -798,6 +798,9 @@ impl FallRecovery {
         // The test rollout and key-posture probes run on the nominal robot.
         self.apply_draw(None);
         if !self.place_posture(i, None) {
+            // Whoever steps on regardless gets an unstable episode, never the broken state.
+            self.start_failed = true;
+            obs.iter_mut().for_each(|o| *o = 0.0);
             return Err(format!("posture `{name}` is unstable in simulation"));
         }
         self.start_episode(obs);
