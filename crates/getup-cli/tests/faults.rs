@@ -70,6 +70,15 @@ fn wait_for(what: impl Fn() -> bool, limit: Duration) -> bool {
     false
 }
 
+/// `getup train` into `dir` with the settings of `cfg` for `episodes`, in the background.
+fn spawn_train(cfg: &Path, dir: &Path, episodes: &str, stderr: Stdio) -> std::process::Child {
+    let (c, d) = (cfg.to_str().unwrap(), dir.to_str().unwrap());
+    getup_command(&["train", "--config", c, "--out", d, "--episodes", episodes])
+        .stderr(stderr)
+        .spawn()
+        .unwrap()
+}
+
 fn signal(child: &std::process::Child, sig: i32) {
     // SAFETY: a signal to our own child process.
     unsafe { libc::kill(child.id() as i32, sig) };
@@ -215,10 +224,7 @@ fn a_second_training_into_the_same_folder_is_refused_with_the_holders_pid() {
     let (dir, cfg) = scratch_run("lock", &tiny_config(100, 1, 100));
     let d = dir.to_str().unwrap();
     let c = cfg.to_str().unwrap();
-    let mut first = getup_command(&["train", "--config", c, "--out", d, "--episodes", "500"])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut first = spawn_train(&cfg, &dir, "500", Stdio::null());
     let pid = first.id().to_string();
     let lock = dir.join(".lock");
     assert!(wait_for(
@@ -243,18 +249,7 @@ fn a_second_training_into_the_same_folder_is_refused_with_the_holders_pid() {
 fn sigterm_stops_training_with_status_143_after_writing_the_checkpoint() {
     let (dir, cfg) = scratch_run("term", &tiny_config(100, 50, 100));
     let d = dir.to_str().unwrap();
-    let mut child = getup_command(&[
-        "train",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        d,
-        "--episodes",
-        "500",
-    ])
-    .stderr(Stdio::piped())
-    .spawn()
-    .unwrap();
+    let child = spawn_train(&cfg, &dir, "500", Stdio::piped());
     // After episode 2 (the first checkpoint, episode 1's, is on disk by then).
     assert!(wait_for(
         || curve_rows(&dir).len() >= 2,
@@ -337,18 +332,7 @@ fn a_run_killed_before_its_first_checkpoint_starts_again_and_restart_starts_over
     // A long warm-up: the kill comes while episode 1 is still collecting.
     let (dir, cfg) = scratch_run("early", &tiny_config(400, 5, 400));
     let d = dir.to_str().unwrap();
-    let mut child = getup_command(&[
-        "train",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        d,
-        "--episodes",
-        "3",
-    ])
-    .stderr(Stdio::null())
-    .spawn()
-    .unwrap();
+    let mut child = spawn_train(&cfg, &dir, "3", Stdio::null());
     assert!(wait_for(
         || dir.join("config.toml").is_file(),
         Duration::from_secs(30)

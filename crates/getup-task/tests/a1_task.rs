@@ -1,20 +1,9 @@
 //! The A1 fall-recovery task, end to end on MuJoCo.
 
+mod common;
+use common::a1;
 use getup_rl::{Env, VecEnv};
-use getup_sim::Robot;
 use getup_task::{FallRecovery, InitMode, TaskConfig};
-use std::path::Path;
-use std::sync::{Arc, OnceLock};
-
-fn a1() -> Arc<Robot> {
-    static A1: OnceLock<Arc<Robot>> = OnceLock::new();
-    A1.get_or_init(|| {
-        Arc::new(
-            Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1")).unwrap(),
-        )
-    })
-    .clone()
-}
 
 fn env(init: InitMode) -> FallRecovery {
     FallRecovery::new(a1(), TaskConfig::default(), init).unwrap()

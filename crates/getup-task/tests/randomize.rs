@@ -1,22 +1,11 @@
 //! Domain randomisation: each parameter changes the simulation as stated, from the episode's
 //! seed, and is kept for the logs.
 
+mod common;
+use common::a1;
 use getup_rl::Env;
-use getup_sim::Robot;
 use getup_task::randomize::{ObservationNoise, Randomize};
 use getup_task::{FallRecovery, InitMode, TaskConfig};
-use std::path::Path;
-use std::sync::{Arc, OnceLock};
-
-fn a1() -> Arc<Robot> {
-    static A1: OnceLock<Arc<Robot>> = OnceLock::new();
-    A1.get_or_init(|| {
-        Arc::new(
-            Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1")).unwrap(),
-        )
-    })
-    .clone()
-}
 
 fn env(randomize: Randomize) -> FallRecovery {
     let cfg = TaskConfig {
