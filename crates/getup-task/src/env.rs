@@ -435,11 +435,17 @@ impl FallRecovery {
 
     /// What the stance test looks at in the current state (true state, as `status`).
     pub fn stance_inputs(&self) -> StanceInputs {
+        self.stance_inputs_given(self.status().success)
+    }
+
+    /// [`Self::stance_inputs`] with IV.E's success already judged (the step has it).
+    fn stance_inputs_given(&self, success: bool) -> StanceInputs {
         let w = &self.world;
         let r = &w.robot;
         let contacts = w.ground_contacts();
-        let mut q = vec![0.0; r.dof()];
-        w.joint_positions(&mut q);
+        // The unfiltered observation holds the joint angles of this state (no copy per step).
+        let l = self.layout;
+        let q = &self.raw[l.joint_positions..l.joint_velocities];
         let offsets = q
             .iter()
             .zip(&self.standing_joints)
@@ -448,7 +454,7 @@ impl FallRecovery {
         let joint_rms = (offsets.map(|d| d * d).sum::<f64>() / q.len().max(1) as f64).sqrt();
         let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         StanceInputs {
-            success: self.status().success,
+            success,
             all_feet_down: r.feet.iter().all(|&b| contacts[b]),
             feet_down: r.feet.iter().filter(|&&b| contacts[b]).count() as f64
                 / r.feet.len().max(1) as f64,
@@ -704,16 +710,20 @@ impl FallRecovery {
                 self.world.set_base_force(force);
             }
             self.action_filter.apply(&self.commanded, &mut self.targets);
-            let health = if physics_latency > 0 {
-                self.delayed_targets.push_back(self.targets.clone());
-                while self.delayed_targets.len() > physics_latency + 1 {
-                    self.delayed_targets.pop_front();
-                }
-                let oldest = self.delayed_targets.front().expect("just pushed").clone();
-                self.world.pd_step(&oldest)
+            let applied = if physics_latency > 0 {
+                // A ring of latency + 1 buffers, reused: the oldest is the one applied.
+                let mut slot = if self.delayed_targets.len() > physics_latency {
+                    self.delayed_targets.pop_front().expect("not empty")
+                } else {
+                    vec![0.0; self.targets.len()]
+                };
+                slot.copy_from_slice(&self.targets);
+                self.delayed_targets.push_back(slot);
+                &self.delayed_targets[0]
             } else {
-                self.world.pd_step(&self.targets)
+                &self.targets
             };
+            let health = self.world.pd_step(applied);
             if health == StepHealth::Unstable {
                 obs.iter_mut().for_each(|o| *o = 0.0);
                 self.steps += 1;
@@ -737,7 +747,7 @@ impl FallRecovery {
             &self.reward_inputs(),
         );
         let success = self.status().success;
-        let stance = self.stance_inputs();
+        let stance = self.stance_inputs_given(success);
         self.stance_streak = if stance.holds() {
             self.stance_streak + 1
         } else {
