@@ -384,35 +384,19 @@ pub fn train(
         run_folder::remove_run(out)?;
     }
     let has_checkpoint = run_folder::recover_checkpoint(&ckpt)?;
-    // A run killed before its first checkpoint is started again, with its own settings.
     let mut resume = resume;
     let mut cfg = cfg;
-    if resume && !has_checkpoint && !config_path.is_file() {
+    // On resume with changes: the settings the checkpoint was made with.
+    let mut saved_cfg = None;
+    if resume && !config_path.is_file() {
         // Nothing there yet (a scheduler's first try, or a kill before the run began):
         // `--resume` starts the run, so one command line serves every try.
         eprintln!("{}: no run to resume yet: starting one", out.display());
         run_folder::remove_run(out)?;
         resume = false;
-    }
-    if resume && !has_checkpoint {
+    } else if resume {
         let run = read_run_config(&config_path)?;
         cfg = match changes {
-            Some(file) => changed_config(&run, file)?,
-            None => run,
-        };
-        eprintln!(
-            "{}: no checkpoint yet (the run stopped before its first one): starting it again \
-             from its config.toml",
-            out.display()
-        );
-        run_folder::remove_run(out)?;
-        resume = false;
-    }
-    // On resume with changes: the settings the checkpoint was made with.
-    let mut saved_cfg = None;
-    let cfg = if resume {
-        let run = read_run_config(&config_path)?;
-        let cfg = match changes {
             Some(file) => {
                 let changed = changed_config(&run, file)?;
                 saved_cfg = Some(run);
@@ -423,8 +407,19 @@ pub fn train(
         cfg.sac
             .check()
             .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", config_path.display()))?;
-        cfg
-    } else {
+        if !has_checkpoint {
+            // Killed before its first checkpoint: started again, with its own settings.
+            eprintln!(
+                "{}: no checkpoint yet (the run stopped before its first one): starting it \
+                 again from its config.toml",
+                out.display()
+            );
+            run_folder::remove_run(out)?;
+            resume = false;
+            saved_cfg = None;
+        }
+    }
+    if !resume {
         if has_checkpoint || curve_path.exists() {
             bail!(
                 "{} already holds a run: pass --resume to continue it, --restart to start it \
@@ -433,8 +428,8 @@ pub fn train(
             );
         }
         write_file_atomically(&config_path, toml::to_string_pretty(&cfg)?.as_bytes())?;
-        cfg
-    };
+    }
+    let cfg = cfg;
     // The robot of the run itself: on --resume, the one its config.toml names.
     let robot = load_robot(&cfg.robot)?;
     let envs = (0..cfg.learner.num_envs)

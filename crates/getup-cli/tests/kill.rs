@@ -7,7 +7,7 @@ use common::{getup_command, getup_ok, scratch_run};
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 const EPISODES: usize = 6;
 const CHECKPOINT_EVERY: usize = 2;
