@@ -94,6 +94,10 @@ pub struct CurveRow {
     /// dropped, and the environment reset (empty in older curves).
     #[serde(default)]
     pub unstable_episodes: Option<usize>,
+    /// The assist force during the episode's training rollouts, as a share of the robot's
+    /// weight (`[task.assist]`; empty when it is off and in older curves).
+    #[serde(default)]
+    pub assist: Option<f64>,
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
@@ -186,6 +190,10 @@ fn stop_on_signals() {
 /// stood up from, then the test return. Counting the stance alone first would pick an early
 /// policy that stood only from the falls that landed on their feet.
 fn score(row: &CurveRow) -> (f64, f64, f64) {
+    if row.assist.is_some_and(|a| a > 0.0) {
+        // Trained with help: not yet a policy to keep.
+        return (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    }
     let falls = row
         .confirmed_success
         .or(row.validation_success)
@@ -255,23 +263,35 @@ pub fn plot_curve(path: &Path, robot: &str, rows: &[CurveRow]) -> Result<()> {
         .iter()
         .map(|r| (r.episode as f64, r.train_return))
         .collect();
+    let mut series = vec![
+        Series {
+            name: "deterministic test rollout",
+            points: test,
+            color: RGBColor(200, 40, 40),
+        },
+        Series {
+            name: "training episodes (mean)",
+            points: train,
+            color: RGBColor(40, 90, 200),
+        },
+    ];
+    let assist: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| r.assist.map(|a| (r.episode as f64, 100.0 * a)))
+        .collect();
+    if !assist.is_empty() {
+        series.push(Series {
+            name: "assist force (% of weight; training only)",
+            points: assist,
+            color: RGBColor(40, 160, 60),
+        });
+    }
     line_chart(
         path,
         &format!("{robot}: sum of rewards per episode"),
         "training episode",
         "return (10 s episode)",
-        &[
-            Series {
-                name: "deterministic test rollout",
-                points: test,
-                color: RGBColor(200, 40, 40),
-            },
-            Series {
-                name: "training episodes (mean)",
-                points: train,
-                color: RGBColor(40, 90, 200),
-            },
-        ],
+        &series,
     )
 }
 
@@ -536,6 +556,14 @@ pub fn train(
             String::new()
         }
     );
+    // The assist's level for the next episode: from the curve, so a resume continues it.
+    let assist_level = |rows: &[CurveRow]| {
+        let history: Vec<(f64, f64)> = rows
+            .iter()
+            .filter_map(|r| r.assist.map(|a| (a, r.train_success)))
+            .collect();
+        cfg.task.assist.next_level(&history)
+    };
     // The episode of the checkpoint on disk (None: none written by this process yet).
     let mut saved_at = if resume { rows.len() } else { usize::MAX };
     stop_on_signals();
@@ -555,6 +583,12 @@ pub fn train(
                 )
             });
             break;
+        }
+        let assist = cfg.task.assist.is_on().then(|| assist_level(&rows));
+        if let Some(level) = assist {
+            for e in learner.envs_mut().envs_mut() {
+                e.set_assist_level(level);
+            }
         }
         let stats = learner.run(cfg.samples_per_episode);
         if let Some(fault) = learner.sac.fault() {
@@ -643,6 +677,7 @@ pub fn train(
             confirmed_success,
             falls_on_all_feet,
             unstable_episodes: Some(stats.unstable),
+            assist,
             kept_failed_starts: (cfg.task.failed_start_replay > 0.0).then(|| {
                 let envs = learner.envs().envs();
                 envs.iter().map(FallRecovery::failed_starts_kept).sum()
@@ -652,7 +687,7 @@ pub fn train(
             entropy: u.entropy,
         };
         let message = format!(
-            "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok){} alpha {:.3}",
+            "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok){}{} alpha {:.3}",
             row.transitions,
             row.test_return,
             if row.test_success { " STANDS" } else { "" },
@@ -675,6 +710,8 @@ pub fn train(
                 Some(k) => format!(" kept {k}"),
                 None => String::new(),
             },
+            row.assist
+                .map_or(String::new(), |a| format!(" assist {:.0}%", 100.0 * a)),
             row.alpha
         );
         // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per episode.
@@ -934,6 +971,7 @@ mod tests {
             confirmed_success: None,
             falls_on_all_feet: None,
             unstable_episodes: None,
+            assist: None,
             kept_failed_starts: None,
             alpha: 0.0,
             critic_loss: 0.0,
@@ -969,6 +1007,19 @@ mod tests {
         assert!(
             score(&row(Some(0.0), Some(1.0 / 9.0), 100.0)) > score(&row(Some(0.0), None, 197.0))
         );
+    }
+
+    #[test]
+    fn a_policy_trained_with_the_assist_on_is_never_best() {
+        let helped = CurveRow {
+            assist: Some(0.1),
+            ..row(Some(1.0), Some(1.0), 300.0)
+        };
+        let alone = CurveRow {
+            assist: Some(0.0),
+            ..row(Some(0.0), Some(0.0), 10.0)
+        };
+        assert!(score(&alone) > score(&helped));
     }
 
     #[test]

@@ -378,6 +378,12 @@ impl World {
         self.data.forward();
     }
 
+    /// The robot's weight (N) under the model's gravity.
+    pub fn weight(&self) -> f64 {
+        let g = self.data.model_opt().gravity;
+        self.robot.total_mass * (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt()
+    }
+
     /// Sets gravity (m/s^2), for experiments and tests.
     pub fn set_gravity(&mut self, g: Vec3) {
         self.data.model_opt_mut().gravity = g;

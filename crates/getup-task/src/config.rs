@@ -1,6 +1,7 @@
 //! Every task constant in one place, with the paper section it comes from.
 //! A run writes this out whole, so a result always says what produced it.
 
+use crate::assist::Assist;
 use crate::randomize::Randomize;
 use getup_sim::MotorModel;
 use serde::{Deserialize, Serialize};
@@ -89,6 +90,9 @@ pub struct TaskConfig {
     /// Beyond the paper: domain randomisation per episode (`[task.randomize]`; every range 0,
     /// off, by default). Evaluations switch it off unless asked (`getup eval --randomize`).
     pub randomize: Randomize,
+    /// Beyond the paper: a training aid, an upward force on the upright base lowered to zero by
+    /// a schedule (`[task.assist]`, `crate::assist`; off by default). Only training feels it.
+    pub assist: Assist,
 }
 
 /// A test of standing: IV.E's, or the stance test (see `crate::stance`).
@@ -128,6 +132,7 @@ impl Default for TaskConfig {
             balance_reflex: true,
             motor_model: MotorModel::TorqueSpeed,
             randomize: Randomize::default(),
+            assist: Assist::default(),
         }
     }
 }
@@ -204,6 +209,7 @@ impl TaskConfig {
             );
         }
         self.randomize.check()?;
+        self.assist.check()?;
         if self.episode_seconds <= 0.0 {
             return Err("episode_seconds must be > 0".into());
         }

@@ -133,6 +133,9 @@ pub struct FallRecovery {
     failed_starts: VecDeque<KeptStart>,
     /// This episode's start, while it may still join `failed_starts`.
     episode_start: Option<KeptStart>,
+    /// The training aid's force as a share of the weight (`TaskConfig::assist`); 0 unless
+    /// the training runner sets it, so every evaluation runs without it.
+    assist_level: f64,
 }
 
 /// A start as `reset` left it, to begin an episode from it again (saved in training checkpoints).
@@ -237,6 +240,7 @@ impl FallRecovery {
             push: None,
             failed_starts: VecDeque::new(),
             episode_start: None,
+            assist_level: 0.0,
             state_filter: Butterworth::new(
                 cfg.state_filter_order,
                 cfg.state_filter_hz,
@@ -290,6 +294,15 @@ impl FallRecovery {
     }
 
     /// Pushes the base in every following episode (None: no push).
+    /// Sets the assist force for the next steps (training only; see `crate::assist`).
+    pub fn set_assist_level(&mut self, level: f64) {
+        self.assist_level = level;
+    }
+
+    pub fn assist_level(&self) -> f64 {
+        self.assist_level
+    }
+
     pub fn set_push(&mut self, push: Option<Push>) {
         self.push = push;
         self.world.set_base_force([0.0; 3]);
@@ -695,7 +708,7 @@ impl FallRecovery {
         let random_push = self.draw.as_ref().and_then(|d| d.push);
         let substeps = self.cfg.substeps();
         for k in 0..substeps {
-            if self.push.is_some() || random_push.is_some() {
+            if self.push.is_some() || random_push.is_some() || self.assist_level > 0.0 {
                 let t = (self.steps * substeps + k) as f64 * self.cfg.timestep();
                 let mut force = match self.push {
                     Some(p) if p.active(t) => p.force,
@@ -707,6 +720,12 @@ impl FallRecovery {
                 {
                     (0..3).for_each(|i| force[i] += f[i]);
                 }
+                // The base's up axis, z component: row-major xmat's last entry.
+                let uprightness = self.world.base_xmat()[8];
+                force[2] +=
+                    self.cfg
+                        .assist
+                        .force(self.assist_level, self.world.weight(), uprightness);
                 self.world.set_base_force(force);
             }
             self.action_filter.apply(&self.commanded, &mut self.targets);

@@ -3,6 +3,7 @@
 
 pub mod action_map;
 pub mod analysis;
+pub mod assist;
 pub mod config;
 pub mod env;
 pub mod filter;
