@@ -16,6 +16,7 @@ mod analyze;
 mod bench;
 mod eval;
 mod experiment;
+mod export;
 mod numbers;
 mod plot;
 #[cfg(feature = "render")]
@@ -177,6 +178,16 @@ enum Command {
     /// Many random-fall episodes across robots with random actions, terrain, friction and
     /// pushes: counts the blow-ups caught, panics and non-finite values escaped (both must be 0).
     Soak(soak::SoakArgs),
+    /// Write a policy as ONNX plus a description a robot programmer implements from
+    /// (`policy.onnx`, `policy.yaml`); the getup-deploy crate runs the pair on a robot.
+    Export {
+        /// A policy folder, or a training run's folder (its best/, else its policy/).
+        #[arg(long)]
+        policy: PathBuf,
+        /// Folder to write policy.onnx and policy.yaml into (made if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Success rate against uneven terrain, friction or pushes (IV.E, Fig. 10): CSV, JSON, PNG.
     Robustness {
         /// Policy folders (one per seed).
@@ -592,6 +603,15 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Experiment(args) => experiment::experiment(&args),
+        Command::Export { policy, out } => {
+            export::export(&policy, &out)?;
+            println!(
+                "wrote {} and {}",
+                out.join(export::ONNX_FILE).display(),
+                out.join(export::YAML_FILE).display()
+            );
+            Ok(())
+        }
         Command::Soak(args) => {
             let started = std::time::Instant::now();
             let r = soak::soak(&args)?;

@@ -160,6 +160,11 @@ impl Policy {
         Ok(Policy { meta, sac })
     }
 
+    /// The deterministic action's network, layer by layer (see [`crate::nets::Actor::mean_layers`]).
+    pub fn mean_layers(&self) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
+        self.sac.actor.mean_layers()
+    }
+
     /// Deterministic action (tanh of the mean) for one raw observation.
     pub fn act(&mut self, obs: &[f32]) -> Vec<f32> {
         let mut x = obs.to_vec();

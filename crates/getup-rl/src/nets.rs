@@ -21,6 +21,24 @@ impl Mlp {
         Mlp { layers }
     }
 
+    /// Each layer as (inputs, outputs, weight row-major inputs x outputs, bias): `y = x W + b`.
+    pub fn dense_layers(&self) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
+        self.layers
+            .iter()
+            .map(|l| {
+                let w = l.weight.val();
+                let [inputs, outputs] = w.dims();
+                let weight = w.into_data().try_to_vec::<f32>().expect("f32 weights");
+                let bias = l
+                    .bias
+                    .as_ref()
+                    .map(|b| b.val().into_data().try_to_vec::<f32>().expect("f32 bias"))
+                    .unwrap_or_else(|| vec![0.0; outputs]);
+                (inputs, outputs, weight, bias)
+            })
+            .collect()
+    }
+
     pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len() - 1;
         for (i, layer) in self.layers.iter().enumerate() {
@@ -46,6 +64,23 @@ impl Actor {
             net: Mlp::new(obs_dim, hidden, 2 * act_dim, device),
             act_dim,
         }
+    }
+
+    /// The layers of the deterministic action's path, as [`Mlp::dense_layers`]: the output
+    /// layer keeps only its mean half (the action is tanh of the last layer's output).
+    pub fn mean_layers(&self) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
+        let mut layers = self.net.dense_layers();
+        let a = self.act_dim;
+        if let Some((inputs, outputs, weight, bias)) = layers.last_mut() {
+            *weight = weight
+                .chunks(*outputs)
+                .flat_map(|row| row[..a].to_vec())
+                .collect();
+            bias.truncate(a);
+            debug_assert_eq!(weight.len(), *inputs * a);
+            *outputs = a;
+        }
+        layers
     }
 
     /// (mean, raw log-std), each `batch x act_dim`.

@@ -100,9 +100,13 @@ impl Assist {
         let recent = &at_level[..self.window];
         let mean = recent.iter().sum::<f64>() / self.window as f64;
         if mean >= self.lower_at_success {
-            // Rounded to the step's grid, so that levels compare equal across a resume.
-            let lowered = ((level - self.step) / self.step).round() * self.step;
-            if lowered < 0.5 * self.step { 0.0 } else { lowered }
+            // Rounded to 1e-9 of the weight, so that 0.6 less three steps of 0.1 is 0.3.
+            let lowered = ((level - self.step) * 1e9).round() / 1e9;
+            if lowered < 0.5 * self.step {
+                0.0
+            } else {
+                lowered
+            }
         } else {
             level
         }
@@ -142,9 +146,23 @@ mod tests {
         assert_eq!(a.next_level(&[(0.3, 0.3), (0.3, 0.4), (0.3, 0.5)]), 0.3);
         // The last three average 0.6: lowered (the earlier, weaker episode is outside the window).
         let lowered = a.next_level(&[(0.3, 0.0), (0.3, 0.6), (0.3, 0.6), (0.3, 0.6)]);
-        assert!((lowered - 0.2).abs() < 1e-12, "{lowered}");
+        assert_eq!(lowered, 0.2);
+        let from_six = Assist {
+            start: 0.6,
+            ..a.clone()
+        };
+        assert_eq!(
+            from_six.next_level(&[(0.4, 1.0), (0.4, 1.0), (0.4, 1.0)]),
+            0.3
+        );
         // Success at the old level does not count towards the new one.
-        let h = [(0.3, 1.0), (0.3, 1.0), (0.3, 1.0), (lowered, 1.0), (lowered, 1.0)];
+        let h = [
+            (0.3, 1.0),
+            (0.3, 1.0),
+            (0.3, 1.0),
+            (lowered, 1.0),
+            (lowered, 1.0),
+        ];
         assert_eq!(a.next_level(&h), lowered);
         let last = a.next_level(&[(0.1, 0.5), (0.1, 0.5), (0.1, 0.5)]);
         assert_eq!(last, 0.0);
@@ -162,11 +180,26 @@ mod tests {
     #[test]
     fn bad_settings_are_refused_by_name() {
         for bad in [
-            Assist { start: -0.1, ..assist() },
-            Assist { step: 0.0, ..assist() },
-            Assist { window: 0, ..assist() },
-            Assist { lower_at_success: 1.5, ..assist() },
-            Assist { min_uprightness: 2.0, ..assist() },
+            Assist {
+                start: -0.1,
+                ..assist()
+            },
+            Assist {
+                step: 0.0,
+                ..assist()
+            },
+            Assist {
+                window: 0,
+                ..assist()
+            },
+            Assist {
+                lower_at_success: 1.5,
+                ..assist()
+            },
+            Assist {
+                min_uprightness: 2.0,
+                ..assist()
+            },
         ] {
             let e = bad.check().unwrap_err();
             assert!(e.contains("assist."), "{e}");

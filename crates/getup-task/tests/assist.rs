@@ -37,7 +37,11 @@ fn rise(e: &mut FallRecovery, level: f64) -> f64 {
 #[test]
 fn more_than_the_weight_lifts_an_upright_robot_and_not_a_lying_one() {
     let mut standing = sigmaban("standing");
-    assert_eq!(standing.assist_level(), 0.0, "a new environment has no assist");
+    assert_eq!(
+        standing.assist_level(),
+        0.0,
+        "a new environment has no assist"
+    );
     let held = rise(&mut standing, 0.0);
     assert!(held.abs() < 0.02, "standing still moved {held} m");
     // 1.5 x the weight: a net 0.5 g upward, about 2.5 m in 1 s if nothing held it down.

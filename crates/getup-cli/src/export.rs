@@ -1,0 +1,288 @@
+//! `getup export`: a policy as `policy.onnx` + `policy.yaml`, everything a robot needs to run
+//! it without getup (see the getup-deploy crate, which reads the same two files).
+
+use anyhow::{Context, Result, bail};
+use getup_deploy::description::{
+    Component, Description, Extremity, FORMAT, Filter, Hinge, Joint, Kinematics, Link, Network,
+};
+use getup_deploy::{ActorNetwork, Dense};
+use getup_rl::Policy;
+use getup_sim::Robot;
+use getup_sim::mujoco_rs::prelude::*;
+use getup_task::{FallRecovery, TaskConfig};
+use std::path::Path;
+
+pub const ONNX_FILE: &str = "policy.onnx";
+pub const YAML_FILE: &str = "policy.yaml";
+
+/// The policy's deterministic path as plain matrices.
+pub fn actor_network(policy: &Policy) -> ActorNetwork {
+    let n = &policy.meta.normalizer;
+    ActorNetwork {
+        obs_mean: n.mean.iter().map(|&m| m as f32).collect(),
+        obs_inv_std: (0..n.dim()).map(|i| (1.0 / n.std(i)) as f32).collect(),
+        clip: n.clip as f32,
+        layers: policy
+            .mean_layers()
+            .into_iter()
+            .map(|(inputs, outputs, weight, bias)| Dense {
+                inputs,
+                outputs,
+                weight,
+                bias,
+            })
+            .collect(),
+    }
+}
+
+/// The robot's kinematic tree from its base to every extremity site, read from the model.
+pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
+    let m = &robot.model;
+    let name = |kind, id: usize| m.id_to_name(kind, id).unwrap_or("").to_string();
+    // Bodies on the way from each site up to the base; MuJoCo numbers parents before children.
+    let mut needed = std::collections::BTreeSet::new();
+    for &site in &robot.extremity_sites {
+        let mut b = m.site_bodyid()[site] as usize;
+        while b != robot.base_body {
+            if b == 0 {
+                bail!(
+                    "site `{}` is not on the robot",
+                    name(MjtObjBase::mjOBJ_SITE, site)
+                );
+            }
+            needed.insert(b);
+            b = m.body_parentid()[b] as usize;
+        }
+    }
+    let order: Vec<usize> = needed.into_iter().collect();
+    let link_of = |b: usize| order.iter().position(|&o| o == b);
+    let mut links = Vec::new();
+    for &b in &order {
+        let parent = m.body_parentid()[b] as usize;
+        let mut joints = Vec::new();
+        let first = m.body_jntadr()[b];
+        for j in (0..m.body_jntnum()[b]).map(|k| (first + k) as usize) {
+            let qpos = m.jnt_qposadr()[j] as usize;
+            let Some(index) = robot.joints.iter().position(|ji| ji.qpos == qpos) else {
+                bail!(
+                    "joint `{}` of body `{}` is not one of the spec's joints",
+                    name(MjtObjBase::mjOBJ_JOINT, j),
+                    name(MjtObjBase::mjOBJ_BODY, b)
+                );
+            };
+            joints.push(Hinge {
+                joint: index,
+                axis: m.jnt_axis()[j],
+                anchor: m.jnt_pos()[j],
+            });
+        }
+        links.push(Link {
+            name: name(MjtObjBase::mjOBJ_BODY, b),
+            parent: if parent == robot.base_body {
+                None
+            } else {
+                Some(link_of(parent).context("parent body before child")?)
+            },
+            position: m.body_pos()[b],
+            orientation: m.body_quat()[b],
+            joints,
+        });
+    }
+    let extremities = robot
+        .extremity_sites
+        .iter()
+        .map(|&s| Extremity {
+            name: name(MjtObjBase::mjOBJ_SITE, s),
+            link: link_of(m.site_bodyid()[s] as usize).expect("collected above"),
+            position: m.site_pos()[s],
+        })
+        .collect();
+    Ok(Kinematics { links, extremities })
+}
+
+/// `policy.yaml` for a policy trained on `task` for `robot`.
+pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<Description> {
+    if task.balance_reflex && !robot.balance_joints.is_empty() {
+        bail!(
+            "robot `{}` has a balance reflex, which runs inside getup's PD loop and is not \
+             exported yet: only policies trained without it can be exported",
+            robot.name()
+        );
+    }
+    let env = FallRecovery::new(robot.clone(), task.clone(), getup_task::InitMode::Rsi)
+        .map_err(anyhow::Error::msg)?;
+    let joints = robot
+        .spec
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| Joint {
+            name: j.name.clone(),
+            kp: j.kp,
+            kd: j.kd,
+            torque_limit: j.torque_limit,
+            velocity_limit: j.velocity_limit,
+            full_torque_speed: j.full_torque_speed,
+            target_at_minus_one: env.action_to_target(i, -1.0),
+            target_at_zero: env.action_to_target(i, 0.0),
+            target_at_plus_one: env.action_to_target(i, 1.0),
+            center_slope: task.action_center_slope,
+        })
+        .collect::<Vec<_>>();
+    let l = env.layout();
+    let n = joints.len();
+    let sites = robot.extremity_sites.len();
+    let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
+    let kin = kinematics(robot)?;
+    let site_names: Vec<String> = kin.extremities.iter().map(|e| e.name.clone()).collect();
+    let component =
+        |name: &str, start, size, frame: &str, units: &str, meaning: String| Component {
+            name: name.into(),
+            start,
+            size,
+            frame: frame.into(),
+            units: units.into(),
+            meaning,
+        };
+    let observation = vec![
+        component(
+            "gravity",
+            l.gravity,
+            3,
+            "base",
+            "unit vector",
+            "the direction of gravity (0, 0, -1 in the world) seen from the base: R^T (0, 0, -1) \
+             with R the base's orientation (base to world)"
+                .into(),
+        ),
+        component(
+            "angular_velocity",
+            l.angular_velocity,
+            3,
+            "base",
+            "rad/s",
+            "the base's angular velocity (a gyro's reading)".into(),
+        ),
+        component(
+            "linear_velocity",
+            l.linear_velocity,
+            3,
+            "base",
+            "m/s",
+            "the base's linear velocity, R^T v with v in the world frame (a state estimator's)"
+                .into(),
+        ),
+        component(
+            "joint_positions",
+            l.joint_positions,
+            n,
+            "joint",
+            "rad",
+            format!("joint angles in joint order: {}", names.join(", ")),
+        ),
+        component(
+            "joint_velocities",
+            l.joint_velocities,
+            n,
+            "joint",
+            "rad/s",
+            "joint speeds in joint order".into(),
+        ),
+        component(
+            "extremities",
+            l.extremities,
+            3 * sites,
+            "base",
+            "m",
+            format!(
+                "x, y, z of each extremity ({}) relative to the base frame's origin, by forward \
+                 kinematics of `kinematics` from the joint angles",
+                site_names.join(", ")
+            ),
+        ),
+    ];
+    let filter = |order, cutoff_hz| Filter {
+        kind: "butterworth low-pass (bilinear transform, pre-warped: -3 dB at the cut-off)".into(),
+        order,
+        cutoff_hz,
+        rate_hz: task.pd_hz,
+        start: "at rest at its first input (its output equals it)".into(),
+    };
+    Ok(Description {
+        format: FORMAT,
+        robot: robot.name().to_string(),
+        getup_version: env!("CARGO_PKG_VERSION").into(),
+        network: Network {
+            file: ONNX_FILE.into(),
+            input: format!(
+                "{}: float32 [batch, {}], the filtered observation, unnormalised",
+                getup_deploy::onnx::INPUT,
+                l.len
+            ),
+            output: format!(
+                "{}: float32 [batch, {n}], the deterministic action tanh(mean) in (-1, 1)",
+                getup_deploy::onnx::OUTPUT
+            ),
+            normalisation: "inside the graph: clip((x - obs_mean) * obs_inv_std, -clip, clip) \
+                            with the constants obs_mean, obs_inv_std, clip_min, clip_max"
+                .into(),
+        },
+        policy_hz: task.policy_hz,
+        pd_hz: task.pd_hz,
+        joints,
+        observation,
+        state_filter: filter(task.state_filter_order, task.state_filter_hz),
+        action_filter: filter(task.action_filter_order, task.action_filter_hz),
+        action_map: "per joint, -1 -> target_at_minus_one, 0 -> target_at_zero, +1 -> \
+                     target_at_plus_one, linear on each side of 0 (with center_slope s: \
+                     target_at_zero + s a + (d - s) a^3 on each side, d the side's span); the \
+                     policy's targets then pass the action filter at the PD rate"
+            .into(),
+        pd_law: "tau = kp (target - q) - kd qdot at pd_hz, then limited by the motor".into(),
+        motor_model: match task.motor_model {
+            getup_sim::MotorModel::TorqueSpeed => {
+                "torque-speed: |tau| <= torque_limit up to full_torque_speed, falling linearly \
+                 to 0 at velocity_limit (the no-load speed), in both directions"
+            }
+            getup_sim::MotorModel::Clip => "clip: |tau| <= torque_limit at any speed",
+        }
+        .into(),
+        kinematics: kin,
+        notes: vec![
+            "the policy step: the observation after the last PD period's state filter update \
+             goes to the network; its targets hold for the next pd_hz / policy_hz PD periods"
+                .into(),
+            format!(
+                "trained in MuJoCo with the `{}` motor model{}",
+                match task.motor_model {
+                    getup_sim::MotorModel::TorqueSpeed => "torque-speed",
+                    getup_sim::MotorModel::Clip => "clip",
+                },
+                if task.randomize == Default::default() {
+                    ", no domain randomisation"
+                } else {
+                    " and domain randomisation"
+                }
+            ),
+        ],
+    })
+}
+
+/// Writes `out/policy.onnx` and `out/policy.yaml` for the policy folder `policy`.
+pub fn export(policy: &Path, out: &Path) -> Result<()> {
+    let pe = crate::eval::policy_env(policy, &getup_task::InitMode::Rsi)?;
+    let info = crate::eval::policy_info(policy)?;
+    let desc = description(&pe.robot, &info.task)?;
+    let net = actor_network(&pe.policy);
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let doc = format!(
+        "getup policy for {}: observation -> action; see {YAML_FILE}",
+        pe.robot.name()
+    );
+    crate::train::write_file_atomically(
+        &out.join(ONNX_FILE),
+        &net.to_onnx(env!("CARGO_PKG_VERSION"), &doc),
+    )?;
+    crate::train::write_file_atomically(&out.join(YAML_FILE), desc.to_yaml().as_bytes())?;
+    Ok(())
+}

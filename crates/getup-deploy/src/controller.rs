@@ -1,0 +1,169 @@
+//! The loop a robot runs: sensor readings in at the PD rate, joint targets out at the PD rate,
+//! the policy in between at its own rate, exactly as getup trained it.
+
+use crate::action_map::JointActionMap;
+use crate::description::Description;
+use crate::filter::Butterworth;
+use crate::kinematics::{apply_transposed, quat_to_mat};
+use crate::onnx::OnnxPolicy;
+use std::path::Path;
+
+/// One reading of the robot's sensors.
+#[derive(Debug, Clone, Copy)]
+pub struct Sensors<'a> {
+    /// Base (IMU) orientation, base to world, unit quaternion (w, x, y, z).
+    pub base_orientation: [f64; 4],
+    /// Base angular velocity in the base frame (rad/s): the gyro.
+    pub gyro: [f64; 3],
+    /// Base linear velocity in the world frame (m/s), from the robot's state estimator.
+    pub base_linear_velocity: [f64; 3],
+    /// Joint angles (rad) and speeds (rad/s) in the description's joint order.
+    pub joint_positions: &'a [f64],
+    pub joint_velocities: &'a [f64],
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerError {
+    #[error(transparent)]
+    Description(#[from] crate::description::DescriptionError),
+    #[error(transparent)]
+    Onnx(#[from] crate::onnx::OnnxError),
+    #[error("{0}")]
+    Mismatch(String),
+}
+
+pub struct Controller {
+    desc: Description,
+    policy: OnnxPolicy,
+    maps: Vec<JointActionMap>,
+    state_filter: Butterworth,
+    action_filter: Butterworth,
+    raw: Vec<f64>,
+    filtered: Vec<f64>,
+    obs: Vec<f32>,
+    action: Vec<f32>,
+    commanded: Vec<f64>,
+    targets: Vec<f64>,
+    /// PD periods since `reset`.
+    tick: usize,
+}
+
+impl Controller {
+    /// Loads `dir/policy.yaml` and the network it names.
+    pub fn load(dir: &Path) -> Result<Controller, ControllerError> {
+        let desc = Description::load(&dir.join("policy.yaml"))?;
+        let policy = OnnxPolicy::load(&dir.join(&desc.network.file))?;
+        Controller::new(desc, policy)
+    }
+
+    pub fn new(desc: Description, policy: OnnxPolicy) -> Result<Controller, ControllerError> {
+        let n = desc.joints.len();
+        let obs = desc.observation_size();
+        if (policy.obs_dim(), policy.act_dim()) != (obs, n) {
+            return Err(ControllerError::Mismatch(format!(
+                "the network takes {} observations and gives {} actions; policy.yaml describes \
+                 {obs} and {n} joints",
+                policy.obs_dim(),
+                policy.act_dim()
+            )));
+        }
+        let maps = desc
+            .joints
+            .iter()
+            .map(|j| JointActionMap {
+                lo: j.target_at_minus_one,
+                center: j.target_at_zero,
+                hi: j.target_at_plus_one,
+                center_slope: j.center_slope,
+            })
+            .collect();
+        let (s, a) = (&desc.state_filter, &desc.action_filter);
+        Ok(Controller {
+            state_filter: Butterworth::new(s.order, s.cutoff_hz, s.rate_hz, obs),
+            action_filter: Butterworth::new(a.order, a.cutoff_hz, a.rate_hz, n),
+            raw: vec![0.0; obs],
+            filtered: vec![0.0; obs],
+            obs: vec![0.0; obs],
+            action: vec![0.0; n],
+            commanded: vec![0.0; n],
+            targets: vec![0.0; n],
+            tick: 0,
+            maps,
+            policy,
+            desc,
+        })
+    }
+
+    pub fn description(&self) -> &Description {
+        &self.desc
+    }
+
+    /// The observation the policy last acted on (raw, before the network's standardisation).
+    pub fn observation(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// The policy's last action, in (-1, 1) per joint.
+    pub fn action(&self) -> &[f32] {
+        &self.action
+    }
+
+    /// Writes the unfiltered observation of a reading into `self.raw`.
+    fn observe(&mut self, s: &Sensors) {
+        let d = &self.desc;
+        let at = |name: &str| d.component(name).expect("checked at load").start;
+        let r = quat_to_mat(&s.base_orientation);
+        let n = d.joints.len();
+        let (g, w, v, q, dq, e) = (
+            at("gravity"),
+            at("angular_velocity"),
+            at("linear_velocity"),
+            at("joint_positions"),
+            at("joint_velocities"),
+            at("extremities"),
+        );
+        self.raw[g..g + 3].copy_from_slice(&apply_transposed(&r, &[0.0, 0.0, -1.0]));
+        self.raw[w..w + 3].copy_from_slice(&s.gyro);
+        self.raw[v..v + 3].copy_from_slice(&apply_transposed(&r, &s.base_linear_velocity));
+        self.raw[q..q + n].copy_from_slice(&s.joint_positions[..n]);
+        self.raw[dq..dq + n].copy_from_slice(&s.joint_velocities[..n]);
+        let k = 3 * d.kinematics.extremities.len();
+        d.kinematics
+            .extremities(s.joint_positions, &mut self.raw[e..e + k]);
+    }
+
+    /// Starts at rest: the state filter at this reading, the action filter at `targets` (None:
+    /// the measured joint angles, so the first targets hold the robot where it is).
+    pub fn reset(&mut self, s: &Sensors, targets: Option<&[f64]>) {
+        self.observe(s);
+        self.state_filter.reset(&self.raw);
+        self.filtered.copy_from_slice(&self.raw);
+        let n = self.commanded.len();
+        let hold = targets.unwrap_or(s.joint_positions);
+        self.commanded.copy_from_slice(&hold[..n]);
+        self.action_filter.reset(&self.commanded);
+        self.tick = 0;
+    }
+
+    /// One PD period: takes the reading made since the last targets were applied (at the first
+    /// call after [`Self::reset`], the reset's own) and returns the joint targets (rad) for the
+    /// next PD period. Every `pd_hz / policy_hz`-th call runs the policy.
+    pub fn step(&mut self, s: &Sensors) -> &[f64] {
+        if self.tick > 0 {
+            self.observe(s);
+            self.state_filter.apply(&self.raw, &mut self.filtered);
+        }
+        if self.tick % self.desc.substeps() == 0 {
+            for (o, &v) in self.obs.iter_mut().zip(&self.filtered) {
+                *o = v as f32;
+            }
+            self.action = self.policy.act(&self.obs);
+            for ((c, m), &a) in self.commanded.iter_mut().zip(&self.maps).zip(&self.action) {
+                *c = m.to_target(a as f64);
+            }
+        }
+        self.action_filter.apply(&self.commanded, &mut self.targets);
+        self.tick += 1;
+        &self.targets
+    }
+}

@@ -1,0 +1,245 @@
+//! `policy.yaml`: everything a robot programmer needs to run an exported policy, and what
+//! [`crate::Controller`] reads. Written by `getup export` beside `policy.onnx`.
+
+use serde::{Deserialize, Serialize};
+
+/// The file format's version, raised on any change a reader must know of.
+pub const FORMAT: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Description {
+    pub format: u32,
+    pub robot: String,
+    pub getup_version: String,
+    /// The ONNX file and its interface.
+    pub network: Network,
+    /// The policy runs at `policy_hz`; the filters and the PD loop at `pd_hz`.
+    pub policy_hz: f64,
+    pub pd_hz: f64,
+    /// Joints in action order = observation order.
+    pub joints: Vec<Joint>,
+    /// The observation vector, component by component, in order.
+    pub observation: Vec<Component>,
+    /// Low-pass filter on every observation component, at the PD rate, before the policy sees it.
+    pub state_filter: Filter,
+    /// Low-pass filter on the joint targets, at the PD rate, between the policy and the PD loop.
+    pub action_filter: Filter,
+    /// How each joint's action in [-1, 1] becomes its target angle.
+    pub action_map: String,
+    /// The PD law and the motor limits it runs under.
+    pub pd_law: String,
+    pub motor_model: String,
+    /// The robot's kinematic tree from the base, for the extremity positions.
+    pub kinematics: Kinematics,
+    /// What the policy was trained with that a robot must match (or knows it does not).
+    pub notes: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Network {
+    pub file: String,
+    /// Input: float32 [batch, size], the raw (unnormalised) observation.
+    pub input: String,
+    /// Output: float32 [batch, joints], the deterministic action tanh(mean) in (-1, 1).
+    pub output: String,
+    /// How the observation is standardised inside the graph.
+    pub normalisation: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Joint {
+    pub name: String,
+    /// PD gains: N m/rad and N m s/rad.
+    pub kp: f64,
+    pub kd: f64,
+    /// The motor's peak torque (N m) and no-load speed (rad/s).
+    pub torque_limit: f64,
+    pub velocity_limit: f64,
+    /// Speed up to which the full torque is available (rad/s): the torque-speed line's knee.
+    pub full_torque_speed: f64,
+    /// Action -1, 0 and +1 map onto these target angles (rad).
+    pub target_at_minus_one: f64,
+    pub target_at_zero: f64,
+    pub target_at_plus_one: f64,
+    /// rad per action unit at 0 when the map is cubic on each side; absent: linear on each side.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_slope: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Component {
+    pub name: String,
+    /// Where it starts in the observation vector, and how many numbers it has.
+    pub start: usize,
+    pub size: usize,
+    pub frame: String,
+    pub units: String,
+    pub meaning: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Filter {
+    /// "butterworth low-pass" (bilinear transform with pre-warping: -3 dB exactly at the cut-off).
+    pub kind: String,
+    pub order: u32,
+    pub cutoff_hz: f64,
+    pub rate_hz: f64,
+    /// How it starts: at rest at its first input (output = input).
+    pub start: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Kinematics {
+    /// Parents before children; `parent` is None for a link fixed to the base.
+    pub links: Vec<Link>,
+    pub extremities: Vec<Extremity>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Link {
+    pub name: String,
+    /// Index of the parent link in `links`; None: the base.
+    pub parent: Option<usize>,
+    /// The link frame in its parent's frame at zero joint angles: position (m) and unit
+    /// quaternion (w, x, y, z).
+    pub position: [f64; 3],
+    pub orientation: [f64; 4],
+    /// Hinge joints that move this link relative to its parent, applied in order.
+    pub joints: Vec<Hinge>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hinge {
+    /// Index into `joints` (action order).
+    pub joint: usize,
+    /// Unit axis and a point on it, in the link's frame.
+    pub axis: [f64; 3],
+    pub anchor: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Extremity {
+    pub name: String,
+    pub link: usize,
+    /// The point in the link's frame (m).
+    pub position: [f64; 3],
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    #[error("{path}: {message}")]
+    Invalid { path: String, message: String },
+}
+
+impl Description {
+    /// Reads and checks `policy.yaml`.
+    pub fn load(path: &std::path::Path) -> Result<Description, DescriptionError> {
+        let invalid = |message: String| DescriptionError::Invalid {
+            path: path.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| invalid(e.to_string()))?;
+        let d: Description = serde_norway::from_str(&text).map_err(|e| invalid(e.to_string()))?;
+        d.check().map_err(invalid)?;
+        Ok(d)
+    }
+
+    pub fn to_yaml(&self) -> String {
+        serde_norway::to_string(self).expect("plain data serialises")
+    }
+
+    pub fn observation_size(&self) -> usize {
+        self.observation.iter().map(|c| c.size).sum()
+    }
+
+    /// The component named `name` (its start), if present.
+    pub fn component(&self, name: &str) -> Option<&Component> {
+        self.observation.iter().find(|c| c.name == name)
+    }
+
+    /// PD steps per policy step.
+    pub fn substeps(&self) -> usize {
+        (self.pd_hz / self.policy_hz).round() as usize
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.format != FORMAT {
+            return Err(format!(
+                "format: {} (this getup-deploy reads format {FORMAT})",
+                self.format
+            ));
+        }
+        let sub = self.pd_hz / self.policy_hz;
+        if !(sub >= 1.0 && (sub - sub.round()).abs() < 1e-9) {
+            return Err(format!(
+                "pd_hz ({}) must be a whole multiple of policy_hz ({})",
+                self.pd_hz, self.policy_hz
+            ));
+        }
+        let mut at = 0;
+        for c in &self.observation {
+            if c.start != at {
+                return Err(format!(
+                    "observation: `{}` starts at {} (expected {at})",
+                    c.name, c.start
+                ));
+            }
+            at += c.size;
+        }
+        let n = self.joints.len();
+        for (name, size) in [
+            ("gravity", 3),
+            ("angular_velocity", 3),
+            ("linear_velocity", 3),
+            ("joint_positions", n),
+            ("joint_velocities", n),
+            ("extremities", 3 * self.kinematics.extremities.len()),
+        ] {
+            match self.component(name) {
+                Some(c) if c.size == size => {}
+                Some(c) => {
+                    return Err(format!(
+                        "observation: `{name}` has size {} (expected {size})",
+                        c.size
+                    ));
+                }
+                None => return Err(format!("observation: no component `{name}`")),
+            }
+        }
+        for (i, l) in self.kinematics.links.iter().enumerate() {
+            if l.parent.is_some_and(|p| p >= i) {
+                return Err(format!(
+                    "kinematics.links[{i}] ({}): its parent must come before it",
+                    l.name
+                ));
+            }
+            if let Some(h) = l.joints.iter().find(|h| h.joint >= n) {
+                return Err(format!(
+                    "kinematics.links[{i}] ({}): joint {} of {n}",
+                    l.name, h.joint
+                ));
+            }
+        }
+        if let Some(e) = self
+            .kinematics
+            .extremities
+            .iter()
+            .find(|e| e.link >= self.kinematics.links.len())
+        {
+            return Err(format!(
+                "kinematics.extremities: `{}` names link {}",
+                e.name, e.link
+            ));
+        }
+        Ok(())
+    }
+}
