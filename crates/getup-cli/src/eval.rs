@@ -116,7 +116,10 @@ pub struct EvalSetup {
 #[derive(Debug, Clone)]
 pub struct PolicyInfo {
     pub path: PathBuf,
+    /// The robot the header names (a bundled name or a path).
     pub robot: String,
+    /// Where to load it from: the policy's own copy, or `robot` for policies without one.
+    pub robot_source: String,
     pub task: TaskConfig,
 }
 
@@ -148,6 +151,7 @@ pub fn policy_info(path: &Path) -> Result<PolicyInfo> {
     };
     Ok(PolicyInfo {
         path: dir.to_path_buf(),
+        robot_source: crate::policy_robot::robot_source(dir, &robot)?,
         robot,
         task,
     })
@@ -164,7 +168,7 @@ pub struct PolicyEnv {
 /// Loads a policy folder and builds its robot's environment, starting from `init`.
 pub fn policy_env(policy: &Path, init: &InitMode) -> Result<PolicyEnv> {
     let info = policy_info(policy)?;
-    let robot = load_robot(&info.robot)?;
+    let robot = load_robot(&info.robot_source)?;
     let task = eval_task(&info.task, init);
     let env =
         FallRecovery::new(robot.clone(), task.clone(), init.clone()).map_err(anyhow::Error::msg)?;
@@ -220,7 +224,7 @@ pub fn evaluate_policies(
             );
         }
     }
-    let flat = load_robot(&robot_name)?;
+    let flat = load_robot(&infos[0].robot_source)?;
     let jobs: Vec<(usize, u64)> = (0..infos.len())
         .flat_map(|p| (0..runs as u64).map(move |i| (p, EVAL_SEED_BASE + i)))
         .collect();

@@ -19,6 +19,7 @@ mod experiment;
 mod export;
 mod numbers;
 mod plot;
+mod policy_robot;
 #[cfg(feature = "render")]
 mod render;
 mod robustness;

@@ -240,6 +240,18 @@ fn write_curve(path: &Path, rows: &[CurveRow]) -> Result<()> {
     write_file_atomically(path, &bytes)
 }
 
+/// Fills the folder `dir` through `write_atomically` (a kill leaves the old folder or the new
+/// one); an error names what failed.
+fn write_folder_atomically(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    write_atomically(dir, |d| {
+        fill(d).map_err(|e| getup_rl::checkpoint::CheckpointError::Io {
+            path: d.to_path_buf(),
+            message: format!("{e:#}"),
+        })
+    })
+    .map_err(anyhow::Error::msg)
+}
+
 /// Writes `bytes` to `path` through a temporary file beside it, renamed into place: a kill
 /// leaves the old file or the new one. A failed write names the file and leaves no `.tmp`.
 pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -728,13 +740,16 @@ pub fn train(
             plot_postures(&out.join("stood-from.png"), &cfg.robot, &rows, &postures)?;
         }
         let meta = learner.policy_meta(header.clone());
-        write_atomically(&out.join("policy"), |d| save_policy(d, &learner.sac, &meta))
-            .map_err(anyhow::Error::msg)?;
+        let save = |d: &Path| -> Result<()> {
+            // The robot goes with every policy (see `policy_robot`).
+            save_policy(d, &learner.sac, &meta).map_err(anyhow::Error::msg)?;
+            crate::policy_robot::copy_robot(&robot.spec_path, d)
+        };
+        write_folder_atomically(&out.join("policy"), save)?;
         let row_score = score(rows.last().expect("just pushed"));
         if row_score > best {
             best = row_score;
-            write_atomically(&out.join("best"), |d| save_policy(d, &learner.sac, &meta))
-                .map_err(anyhow::Error::msg)?;
+            write_folder_atomically(&out.join("best"), save)?;
             let line = format!("best/ is now episode {}'s policy", rows.len());
             if bar_visible {
                 bar.println(line);

@@ -1,0 +1,108 @@
+//! A policy carries its robot: training copies the robot folder (spec, model, any files beside
+//! them) into every policy folder it writes, so that a policy evaluates, renders and exports
+//! anywhere with nothing else, and an edit of the robot after training is noticed.
+
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+
+/// The robot's copy inside a policy folder.
+pub const ROBOT_COPY: &str = "robot";
+/// A robot folder larger than this is not copied (meshes belong beside the spec, not in it).
+const MAX_BYTES: u64 = 64 << 20;
+
+/// Every file under `dir`, relative to it, sorted.
+fn files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![PathBuf::new()];
+    while let Some(rel) = stack.pop() {
+        let here = dir.join(&rel);
+        for entry in
+            std::fs::read_dir(&here).with_context(|| format!("reading {}", here.display()))?
+        {
+            let entry = entry?;
+            let name = rel.join(entry.file_name());
+            if entry.file_type()?.is_dir() {
+                stack.push(name);
+            } else {
+                out.push(name);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Copies the folder of the robot spec `spec_path` into `policy/robot/`.
+pub fn copy_robot(spec_path: &Path, policy: &Path) -> Result<()> {
+    let from = spec_path.parent().unwrap_or(Path::new("."));
+    let list = files(from)?;
+    let bytes: u64 = list
+        .iter()
+        .map(|f| std::fs::metadata(from.join(f)).map_or(0, |m| m.len()))
+        .sum();
+    if bytes > MAX_BYTES {
+        bail!(
+            "robot folder {} holds {} MB: too large to copy into each policy (at most {} MB)",
+            from.display(),
+            bytes >> 20,
+            MAX_BYTES >> 20
+        );
+    }
+    let to = policy.join(ROBOT_COPY);
+    for f in &list {
+        let target = to.join(f);
+        if let Some(parent) = target.parent() {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating {}", parent.display()))?;
+        }
+        std::fs::copy(from.join(f), &target)
+            .with_context(|| format!("copying {} into {}", from.join(f).display(), to.display()))?;
+    }
+    Ok(())
+}
+
+/// The files that differ between the policy's robot copy and the folder `original`: changed,
+/// missing from either side.
+pub fn differences(copy: &Path, original: &Path) -> Result<Vec<String>> {
+    let (a, b) = (files(copy)?, files(original)?);
+    let mut out = Vec::new();
+    for f in &a {
+        if !b.contains(f) {
+            out.push(format!("{} was removed", f.display()));
+        } else if std::fs::read(copy.join(f))? != std::fs::read(original.join(f))? {
+            out.push(format!("{} changed", f.display()));
+        }
+    }
+    for f in b.iter().filter(|f| !a.contains(f)) {
+        out.push(format!("{} was added", f.display()));
+    }
+    Ok(out)
+}
+
+/// Where to load a policy's robot from: its own copy if it has one (saying so when the robot it
+/// was trained on has changed since), else the robot its header names.
+pub fn robot_source(policy: &Path, named: &str) -> Result<String> {
+    let copy = policy.join(ROBOT_COPY);
+    if !copy.join("robot.toml").is_file() {
+        return Ok(named.to_string());
+    }
+    if let Ok(original) = getup_sim::find_robot(named) {
+        let original = if original.is_file() {
+            original.parent().unwrap_or(Path::new(".")).to_path_buf()
+        } else {
+            original
+        };
+        let changed = differences(&copy, &original)?;
+        if !changed.is_empty() {
+            eprintln!(
+                "note: robot `{named}` ({}) has changed since {} was trained ({}); using the \
+                 policy's own copy, {}",
+                original.display(),
+                policy.display(),
+                changed.join(", "),
+                copy.display()
+            );
+        }
+    }
+    Ok(copy.display().to_string())
+}
