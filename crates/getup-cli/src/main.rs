@@ -108,6 +108,16 @@ enum Command {
         #[arg(long, value_name = "MINUTES", value_parser = numbers::positive)]
         end_to_end: Option<f64>,
     },
+    /// Check a robot folder before training on it: mass, standing, every key posture (a table
+    /// of measured values and bounds, the fix for each failure; exits non-zero on a failure).
+    Check {
+        /// A robot folder (or its robot.toml), or a bundled robot's name.
+        #[arg(long)]
+        robot: String,
+        /// Also render every key posture, settled, into this PNG.
+        #[arg(long)]
+        postures: Option<PathBuf>,
+    },
     /// Render every key posture of a robot, settled, side by side in one PNG.
     #[cfg(feature = "render")]
     Postures {
@@ -380,6 +390,47 @@ pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
     Ok(robot)
 }
 
+/// `getup check`: every check of `getup_task::check`, as a table.
+fn check(name: &str, postures: Option<&Path>) -> Result<()> {
+    let path = find_robot(name)?;
+    let robot = Arc::new(Robot::load(&path)?);
+    println!("{} ({})", robot.name(), robot.spec_path.display());
+    let checks = getup_task::check::check_robot(&robot);
+    let width = checks.iter().map(|c| c.name.len()).max().unwrap_or(0);
+    for c in &checks {
+        println!(
+            "{}  {:width$}  {}  [{}]",
+            if c.passed { "pass" } else { "FAIL" },
+            c.name,
+            c.measured,
+            c.bound
+        );
+    }
+    if let Some(out) = postures {
+        #[cfg(feature = "render")]
+        {
+            let n = render::postures(&robot.spec_path.display().to_string(), out, 320, 240)?;
+            println!("wrote {} ({n} postures)", out.display());
+        }
+        #[cfg(not(feature = "render"))]
+        anyhow::bail!("--postures {}: this build has no renderer", out.display());
+    }
+    let failed: Vec<_> = checks.iter().filter(|c| !c.passed).collect();
+    if failed.is_empty() {
+        println!("all {} checks passed", checks.len());
+        return Ok(());
+    }
+    for c in &failed {
+        eprintln!("{}: {}", c.name, c.fix);
+    }
+    anyhow::bail!(
+        "{} of {} checks failed ({})",
+        failed.len(),
+        checks.len(),
+        robot.spec_path.display()
+    )
+}
+
 fn main() -> std::process::ExitCode {
     // A closed pipe (`getup robots | head -1`) ends the process quietly, as for any Unix tool.
     // SAFETY: restoring a default signal disposition before any thread exists.
@@ -445,6 +496,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         #[cfg(feature = "render")]
+        Command::Check { robot, postures } => check(&robot, postures.as_deref()),
         Command::Postures {
             robot,
             out,

@@ -3,6 +3,7 @@
 
 pub mod analysis;
 pub mod assist;
+pub mod check;
 pub mod config;
 pub mod env;
 pub mod init;

@@ -54,84 +54,21 @@ fn all_six_paper_robots_are_bundled_with_table_i_observations() {
     }
 }
 
+/// `getup check`'s checks (`getup_task::check`): mass within 10 % of the reference, standing held
+/// 5 s within 3 % of the nominal height on all feet and nothing else, free of self-collision,
+/// every key posture at rest after 1 s, and only standing passing IV.E's test.
 #[test]
-fn masses_are_within_10_percent_of_the_reference() {
+fn every_bundled_robot_passes_getup_check() {
     for (name, _) in PAPER_ROBOTS {
         let r = load(name);
-        let rel = (r.total_mass - r.spec.reference_mass).abs() / r.spec.reference_mass;
-        assert!(
-            rel < 0.10,
-            "{name}: {} kg vs {} kg",
-            r.total_mass,
-            r.spec.reference_mass
-        );
-    }
-}
-
-#[test]
-fn standing_holds_within_3_percent_for_5_s_on_the_feet_alone_free_of_self_collision() {
-    for (name, _) in PAPER_ROBOTS {
-        let r = load(name);
-        let mut e = env(&r, "standing");
-        let mut obs = vec![0.0f32; e.obs_dim()];
-        e.reset(0, &mut obs);
-        let nominal = r.spec.base.nominal_height;
-        let a = posture_action(&e, "standing");
-        for step in 0..(5 * 25) {
-            let s = e.step(&a, &mut obs);
-            let st = e.status();
+        let checks = getup_task::check::check_robot(&r);
+        // mass, size, standing, and two per posture
+        assert_eq!(checks.len(), 3 + 2 * r.spec.postures.len(), "{name}");
+        for c in checks {
             assert!(
-                (st.base_height - nominal).abs() < 0.03 * nominal,
-                "{name} step {step}: height {} vs nominal {nominal}",
-                st.base_height
-            );
-            assert!(
-                st.only_feet_touch && s.success && !s.unstable,
-                "{name} step {step}: {st:?}"
-            );
-        }
-        // A limb cutting into the trunk pushes on it in every posture (Jueying Pro's thighs did).
-        assert!(
-            !e.world_mut().self_collides(),
-            "{name}: standing self-collides"
-        );
-    }
-}
-
-#[test]
-fn every_key_posture_is_stationary_and_only_standing_succeeds() {
-    for (name, _) in PAPER_ROBOTS {
-        let r = load(name);
-        for p in &r.spec.postures {
-            let mut e = env(&r, &p.name);
-            let mut obs = vec![0.0f32; e.obs_dim()];
-            e.reset(0, &mut obs);
-            let start = e.world().base_position();
-            let a = e.hold_action();
-            let mut last = Default::default();
-            for _ in 0..25 {
-                last = e.step(&a, &mut obs);
-            }
-            let end = e.world().base_position();
-            let moved = (0..3)
-                .map(|k| (end[k] - start[k]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            let speed = e.world().max_speed();
-            let scale = r.spec.base.nominal_height;
-            assert!(
-                moved < 0.07 * scale,
-                "{name} {}: base moved {moved:.3} m in 1 s",
-                p.name
-            );
-            assert!(speed < 0.1, "{name} {}: still moving at {speed}", p.name);
-            let s: getup_rl::Step = last;
-            assert_eq!(
-                s.success,
-                p.name == "standing",
-                "{name} {}: {:?}",
-                p.name,
-                e.status()
+                c.passed,
+                "{name}: {} failed: {} [{}]",
+                c.name, c.measured, c.bound
             );
         }
     }

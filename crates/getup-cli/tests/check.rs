@@ -1,0 +1,79 @@
+//! `getup check`: a bundled robot passes; broken copies fail with the check named and a fix.
+
+mod common;
+use common::getup;
+use std::path::{Path, PathBuf};
+
+/// A copy of the A1 folder with `edit` applied to its robot.toml.
+fn broken_a1(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("getup-check-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    let a1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1");
+    for f in ["a1.xml", "robot.toml"] {
+        std::fs::copy(a1.join(f), dir.join(f)).unwrap();
+    }
+    let spec = std::fs::read_to_string(dir.join("robot.toml")).unwrap();
+    let edited = edit(spec.clone());
+    assert_ne!(edited, spec, "the edit changed nothing");
+    std::fs::write(dir.join("robot.toml"), edited).unwrap();
+    dir
+}
+
+/// (exit success, stdout, stderr)
+fn check(robot: &str) -> (bool, String, String) {
+    let out = getup(&["check", "--robot", robot]);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_bundled_robot_passes() {
+    let (ok, out, err) = check("a1");
+    assert!(ok, "{out}{err}");
+    assert!(out.contains("all 15 checks passed"), "{out}");
+    assert!(!out.contains("FAIL"));
+}
+
+#[test]
+fn broken_robots_fail_with_the_check_named_and_a_fix() {
+    let cases: [(&str, fn(String) -> String, &str, &str); 3] = [
+        (
+            "mass",
+            |s| s.replace("reference_mass = 12.0", "reference_mass = 30.0"),
+            "FAIL  mass",
+            "reference_mass",
+        ),
+        (
+            "falls",
+            |s| {
+                s.replace(
+                    "name = \"sitting\"\nroll = 0.0",
+                    "name = \"sitting\"\nroll = 0.8",
+                )
+            },
+            "FAIL  `sitting` rests",
+            "not a resting pose",
+        ),
+        (
+            "foot",
+            |s| s.replace("feet = [\"FR_foot\",", "feet = [\"FR_calf\","),
+            "FR_foot touches the ground and is not listed in [bodies] feet",
+            "list that body under [bodies] feet",
+        ),
+    ];
+    for (name, edit, failure, fix) in cases {
+        let dir = broken_a1(name, edit);
+        let (ok, out, err) = check(dir.to_str().unwrap());
+        assert!(!ok, "{name}: passed\n{out}");
+        assert!(out.contains(failure), "{name}: {out}");
+        assert!(
+            err.contains(fix) && err.contains("checks failed"),
+            "{name}: {err}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
