@@ -12,7 +12,7 @@ pub enum SimError {
     },
     #[error("{file}: not a valid robot spec: {message}")]
     Parse { file: PathBuf, message: String },
-    #[error("{file}: field `{field}`: {message}")]
+    #[error("{file}: field `{field}`: {message} (fields: docs/robots.md)")]
     Field {
         file: PathBuf,
         field: String,
@@ -20,6 +20,9 @@ pub enum SimError {
     },
     #[error("{file}: MuJoCo could not load the model: {message}")]
     Model { file: PathBuf, message: String },
+    /// MuJoCo loaded the model, and getup cannot use it as it is.
+    #[error("{file}: {message} (see docs/robots.md)")]
+    Unusable { file: PathBuf, message: String },
     #[error("no robot named `{name}` in {searched}")]
     UnknownRobot { name: String, searched: String },
 }

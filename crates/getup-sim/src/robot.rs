@@ -91,10 +91,10 @@ impl Robot {
     ) -> Result<Robot> {
         let f = |field: String, msg: String| SimError::field(&spec_path, field, msg);
         if model.nu() > 0 {
-            return Err(SimError::Model {
+            return Err(SimError::Unusable {
                 file: model_path.clone(),
                 message: format!(
-                    "has {} actuators; getup applies PD torques itself (robot.toml gains), remove them",
+                    "the model has {} actuators; getup applies PD torques itself (robot.toml gains), remove them",
                     model.nu()
                 ),
             });

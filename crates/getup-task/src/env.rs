@@ -192,7 +192,9 @@ impl FallRecovery {
             Some(name) => {
                 let p = robot.spec.posture(name).ok_or_else(|| {
                     format!(
-                        "action_center_posture: robot `{}` has no posture `{name}`",
+                        "action_center_posture: robot `{}` has no posture `{name}` (the stand is \
+                         the posture named `standing`, or set [base] standing_posture and \
+                         [task] action_center_posture; docs/robots.md)",
                         robot.name()
                     )
                 })?;
