@@ -130,22 +130,40 @@ json.dump(y.tolist(), sys.stdout)
 }
 
 /// The sensors a robot would read, from MuJoCo's state.
-fn read_sensors(w: &World, q: &mut [f64], dq: &mut [f64]) -> ([f64; 4], [f64; 3], [f64; 3]) {
-    w.joint_positions(q);
-    w.joint_velocities(dq);
-    let r = &w.robot;
-    let qpos = w.data().qpos();
-    let quat = [
-        qpos[r.base_qpos + 3],
-        qpos[r.base_qpos + 4],
-        qpos[r.base_qpos + 5],
-        qpos[r.base_qpos + 6],
-    ];
-    (
-        quat,
-        w.base_angular_velocity_body(),
-        w.base_linear_velocity_world(),
-    )
+struct Reading {
+    q: Vec<f64>,
+    dq: Vec<f64>,
+    orientation: [f64; 4],
+    gyro: [f64; 3],
+    velocity: [f64; 3],
+}
+
+impl Reading {
+    fn of(w: &World) -> Reading {
+        let n = w.robot.dof();
+        let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
+        w.joint_positions(&mut q);
+        w.joint_velocities(&mut dq);
+        let b = w.robot.base_qpos + 3;
+        let qpos = w.data().qpos();
+        Reading {
+            q,
+            dq,
+            orientation: [qpos[b], qpos[b + 1], qpos[b + 2], qpos[b + 3]],
+            gyro: w.base_angular_velocity_body(),
+            velocity: w.base_linear_velocity_world(),
+        }
+    }
+
+    fn sensors(&self) -> Sensors<'_> {
+        Sensors {
+            base_orientation: self.orientation,
+            gyro: self.gyro,
+            base_linear_velocity: self.velocity,
+            joint_positions: &self.q,
+            joint_velocities: &self.dq,
+        }
+    }
 }
 
 #[test]
@@ -155,8 +173,6 @@ fn forward_kinematics_matches_mujocos_sites_in_rollouts() {
     let mut policy = load_policy();
     let mut env = FallRecovery::new(a1(), policy_task(), InitMode::Rsi).unwrap();
     let mut obs = vec![0.0f32; env.obs_dim()];
-    let n = env.act_dim();
-    let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
     let mut fk = vec![0.0; 3 * desc.kinematics.extremities.len()];
     let mut worst: f64 = 0.0;
     for seed in 0..3 {
@@ -168,8 +184,7 @@ fn forward_kinematics_matches_mujocos_sites_in_rollouts() {
             // before it (mj_step computes them, then integrates): recomputed for this state.
             env.world_mut().data_mut().forward();
             let w = env.world();
-            read_sensors(w, &mut q, &mut dq);
-            desc.kinematics.extremities(&q, &mut fk);
+            desc.kinematics.extremities(&Reading::of(w).q, &mut fk);
             let xmat = w.base_xmat();
             let base = w.base_position();
             for (k, &site) in w.robot.extremity_sites.iter().enumerate() {
@@ -208,31 +223,12 @@ fn stands(seed: u64, through_controller: Option<&Path>) -> bool {
         return last.success;
     };
     let mut c = Controller::load(dir).unwrap();
-    let n = env.act_dim();
-    let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
     let hold = env.pd_targets().to_vec();
     let substeps = env.config().substeps();
     let w = env.world_mut();
-    let reading = |w: &World, q: &mut Vec<f64>, dq: &mut Vec<f64>| read_sensors(w, q, dq);
-    let (o, g, v) = reading(w, &mut q, &mut dq);
-    let s = Sensors {
-        base_orientation: o,
-        gyro: g,
-        base_linear_velocity: v,
-        joint_positions: &q,
-        joint_velocities: &dq,
-    };
-    c.reset(&s, Some(&hold));
+    c.reset(&Reading::of(w).sensors(), Some(&hold));
     for _ in 0..steps * substeps {
-        let (o, g, v) = reading(w, &mut q, &mut dq);
-        let s = Sensors {
-            base_orientation: o,
-            gyro: g,
-            base_linear_velocity: v,
-            joint_positions: &q,
-            joint_velocities: &dq,
-        };
-        let targets = c.step(&s).to_vec();
+        let targets = c.step(&Reading::of(w).sensors()).to_vec();
         w.pd_step(&targets);
     }
     w.refresh_contacts();

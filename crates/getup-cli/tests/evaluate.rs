@@ -187,6 +187,8 @@ fn committed_policies_still_stand_from_seeded_falls() {
     for (policy, runs, at_least) in [
         ("results/a1-replay-bonus/policy", 6, 5),
         ("results/b1/policy", 4, 3),
+        // The first humanoid that stands (60/60 over eval's 60 falls).
+        ("results/sigmaban/policy", 6, 5),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
         let line = text
