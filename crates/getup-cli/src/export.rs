@@ -270,14 +270,18 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
 
 /// Writes `out/policy.onnx` and `out/policy.yaml` for the policy folder `policy`.
 pub fn export(policy: &Path, out: &Path) -> Result<()> {
-    let pe = crate::eval::policy_env(policy, &getup_task::InitMode::Rsi)?;
+    // The policy's own task settings (not eval's, which switch randomisation off) and robot.
     let info = crate::eval::policy_info(policy)?;
-    let desc = description(&pe.robot, &info.task)?;
-    let net = actor_network(&pe.policy);
+    let robot = crate::load_robot(&info.robot_source)?;
+    let desc = description(&robot, &info.task)?;
+    let n = desc.joints.len();
+    let policy =
+        Policy::load(&info.path, Some((desc.observation_size(), n))).map_err(anyhow::Error::msg)?;
+    let net = actor_network(&policy);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let doc = format!(
         "getup policy for {}: observation -> action; see {YAML_FILE}",
-        pe.robot.name()
+        robot.name()
     );
     crate::train::write_file_atomically(
         &out.join(ONNX_FILE),

@@ -46,6 +46,21 @@ pub struct Controller {
     targets: Vec<f64>,
     /// PD periods since `reset`.
     tick: usize,
+    /// Where each observation component starts, looked up once.
+    starts: Starts,
+    /// The kinematic tree's link frames, reused every PD period.
+    frames: Vec<(crate::kinematics::Vec3, crate::kinematics::Mat3)>,
+}
+
+/// Starts of the observation components in the vector.
+#[derive(Debug, Clone, Copy)]
+struct Starts {
+    gravity: usize,
+    angular_velocity: usize,
+    linear_velocity: usize,
+    joint_positions: usize,
+    joint_velocities: usize,
+    extremities: usize,
 }
 
 impl Controller {
@@ -77,8 +92,19 @@ impl Controller {
                 center_slope: j.center_slope,
             })
             .collect();
+        let at = |name: &str| desc.component(name).expect("checked at load").start;
+        let starts = Starts {
+            gravity: at("gravity"),
+            angular_velocity: at("angular_velocity"),
+            linear_velocity: at("linear_velocity"),
+            joint_positions: at("joint_positions"),
+            joint_velocities: at("joint_velocities"),
+            extremities: at("extremities"),
+        };
         let (s, a) = (&desc.state_filter, &desc.action_filter);
         Ok(Controller {
+            starts,
+            frames: Vec::with_capacity(desc.kinematics.links.len()),
             state_filter: Butterworth::new(s.order, s.cutoff_hz, s.rate_hz, obs),
             action_filter: Butterworth::new(a.order, a.cutoff_hz, a.rate_hz, n),
             raw: vec![0.0; obs],
@@ -111,17 +137,16 @@ impl Controller {
     /// Writes the unfiltered observation of a reading into `self.raw`.
     fn observe(&mut self, s: &Sensors) {
         let d = &self.desc;
-        let at = |name: &str| d.component(name).expect("checked at load").start;
+        let Starts {
+            gravity: g,
+            angular_velocity: w,
+            linear_velocity: v,
+            joint_positions: q,
+            joint_velocities: dq,
+            extremities: e,
+        } = self.starts;
         let r = quat_to_mat(&s.base_orientation);
         let n = d.joints.len();
-        let (g, w, v, q, dq, e) = (
-            at("gravity"),
-            at("angular_velocity"),
-            at("linear_velocity"),
-            at("joint_positions"),
-            at("joint_velocities"),
-            at("extremities"),
-        );
         self.raw[g..g + 3].copy_from_slice(&apply_transposed(&r, &[0.0, 0.0, -1.0]));
         self.raw[w..w + 3].copy_from_slice(&s.gyro);
         self.raw[v..v + 3].copy_from_slice(&apply_transposed(&r, &s.base_linear_velocity));
@@ -129,7 +154,7 @@ impl Controller {
         self.raw[dq..dq + n].copy_from_slice(&s.joint_velocities[..n]);
         let k = 3 * d.kinematics.extremities.len();
         d.kinematics
-            .extremities(s.joint_positions, &mut self.raw[e..e + k]);
+            .extremities_with(s.joint_positions, &mut self.frames, &mut self.raw[e..e + k]);
     }
 
     /// Starts at rest: the state filter at this reading, the action filter at `targets` (None:

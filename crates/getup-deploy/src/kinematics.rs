@@ -71,7 +71,13 @@ impl Kinematics {
     /// Each extremity's position relative to the base frame's origin, in the base frame (m),
     /// at joint angles `q` (action order), written as x, y, z per extremity into `out`.
     pub fn extremities(&self, q: &[f64], out: &mut [f64]) {
-        let mut frames: Vec<(Vec3, Mat3)> = Vec::with_capacity(self.links.len());
+        self.extremities_with(q, &mut Vec::with_capacity(self.links.len()), out);
+    }
+
+    /// [`Self::extremities`] with the links' frames in a buffer the caller keeps (no allocation
+    /// per call once it has grown: a controller calls this every PD period).
+    pub fn extremities_with(&self, q: &[f64], frames: &mut Vec<(Vec3, Mat3)>, out: &mut [f64]) {
+        frames.clear();
         for link in &self.links {
             let (p0, r0) = link.parent.map_or(([0.0; 3], IDENTITY), |i| frames[i]);
             let mut p = add(&p0, &apply(&r0, &link.position));
