@@ -178,7 +178,7 @@ impl Controller {
             self.observe(s);
             self.state_filter.apply(&self.raw, &mut self.filtered);
         }
-        if self.tick % self.desc.substeps() == 0 {
+        if self.tick.is_multiple_of(self.desc.substeps()) {
             for (o, &v) in self.obs.iter_mut().zip(&self.filtered) {
                 *o = v as f32;
             }
