@@ -17,6 +17,7 @@ mod bench;
 mod eval;
 mod experiment;
 mod export;
+mod import;
 mod numbers;
 mod plot;
 mod policy_robot;
@@ -117,6 +118,24 @@ enum Command {
         /// Also render every key posture, settled, into this PNG.
         #[arg(long)]
         postures: Option<PathBuf>,
+    },
+    /// Write a starting robot folder from a URDF (MuJoCo's URDF loader; primitive collision
+    /// shapes; feet found; robot.toml with the URDF's limits and REVIEW marks), measure its
+    /// standing height, and run every check on it.
+    Import {
+        /// The URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// The robot folder to write (must not hold a robot.toml yet).
+        #[arg(long)]
+        out: PathBuf,
+        /// The robot's name (default: the URDF's).
+        #[arg(long)]
+        name: Option<String>,
+        /// Standing joint angles (rad): `joint=angle,...`, or one angle per revolute joint in the
+        /// URDF's order; unnamed joints stand at 0.
+        #[arg(long, num_args = 1.., allow_hyphen_values = true)]
+        stand: Vec<String>,
     },
     /// Render every key posture of a robot, settled, side by side in one PNG.
     #[cfg(feature = "render")]
@@ -390,14 +409,9 @@ pub(crate) fn load_robot(name: &str) -> Result<Arc<Robot>> {
     Ok(robot)
 }
 
-/// `getup check`: every check of `getup_task::check`, as a table.
-fn check(name: &str, postures: Option<&Path>) -> Result<()> {
-    let path = find_robot(name)?;
-    let robot = Arc::new(Robot::load(&path)?);
-    println!("{} ({})", robot.name(), robot.spec_path.display());
-    let checks = getup_task::check::check_robot(&robot);
+fn print_check_table(checks: &[getup_task::check::Check]) {
     let width = checks.iter().map(|c| c.name.len()).max().unwrap_or(0);
-    for c in &checks {
+    for c in checks {
         println!(
             "{}  {:width$}  {}  [{}]",
             if c.passed { "pass" } else { "FAIL" },
@@ -406,6 +420,26 @@ fn check(name: &str, postures: Option<&Path>) -> Result<()> {
             c.bound
         );
     }
+}
+
+/// Every check as a table, with the fix under each failure; returns how many failed.
+pub(crate) fn print_checks(robot: &Arc<Robot>) -> usize {
+    let checks = getup_task::check::check_robot(robot);
+    print_check_table(&checks);
+    let failed: Vec<_> = checks.iter().filter(|c| !c.passed).collect();
+    for c in &failed {
+        println!("{}: {}", c.name, c.fix);
+    }
+    failed.len()
+}
+
+/// `getup check`: every check of `getup_task::check`, as a table.
+fn check(name: &str, postures: Option<&Path>) -> Result<()> {
+    let path = find_robot(name)?;
+    let robot = Arc::new(Robot::load(&path)?);
+    println!("{} ({})", robot.name(), robot.spec_path.display());
+    let checks = getup_task::check::check_robot(&robot);
+    print_check_table(&checks);
     if let Some(out) = postures {
         #[cfg(feature = "render")]
         {
@@ -497,6 +531,12 @@ fn run(cli: Cli) -> Result<()> {
         }
         #[cfg(feature = "render")]
         Command::Check { robot, postures } => check(&robot, postures.as_deref()),
+        Command::Import {
+            urdf,
+            out,
+            name,
+            stand,
+        } => import::import(&urdf, &out, name, &stand),
         Command::Postures {
             robot,
             out,

@@ -77,3 +77,54 @@ fn broken_robots_fail_with_the_check_named_and_a_fix() {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+/// `getup import`: a URDF becomes a folder whose standing height is measured and which every
+/// check passes; a second import into it is refused; bad `--stand` values are named.
+#[test]
+fn import_writes_a_folder_that_check_passes() {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../getup-sim/tests/fixtures/quad.urdf");
+    let dir = std::env::temp_dir().join(format!("getup-import-cli-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let (urdf, out) = (urdf.to_str().unwrap(), dir.to_str().unwrap());
+    // One angle per joint, in the URDF's order (hip, thigh, calf per leg).
+    let stand = "0,0.8,-1.6,0,0.8,-1.6,0,0.8,-1.6,0,0.8,-1.6";
+    let run = getup(&["import", "--urdf", urdf, "--out", out, "--stand", stand]);
+    let text = String::from_utf8_lossy(&run.stdout).into_owned();
+    assert!(
+        run.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        text.contains("feet FR_foot, FL_foot, RR_foot, RL_foot"),
+        "{text}"
+    );
+    assert!(text.contains("settled after 5 s"), "{text}");
+    assert!(text.contains("PD gains: placeholders"), "{text}");
+    let spec = std::fs::read_to_string(dir.join("robot.toml")).unwrap();
+    assert!(
+        spec.contains("measured after holding the standing targets"),
+        "{spec}"
+    );
+    assert!(spec.contains("REVIEW"), "{spec}");
+    let (ok, report, err) = check(out);
+    assert!(ok, "{report}{err}");
+
+    let again = getup(&["import", "--urdf", urdf, "--out", out]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already exists"));
+    let bad = getup(&[
+        "import",
+        "--urdf",
+        urdf,
+        "--out",
+        "/tmp/unused",
+        "--stand",
+        "0,1",
+    ]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        !bad.status.success() && err.contains("2 angles") && err.contains("12 revolute"),
+        "{err}"
+    );
+}

@@ -2,6 +2,7 @@
 //! the physics rate, ground contact bookkeeping, pushes and ground friction.
 
 pub mod error;
+pub mod import;
 pub mod math;
 pub mod motor;
 #[cfg(feature = "renderer")]

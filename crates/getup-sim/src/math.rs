@@ -42,6 +42,32 @@ pub fn body_to_world(xmat: &[f64; 9], v: &Vec3) -> Vec3 {
     ]
 }
 
+/// Row-major rotation matrix (body to world) of a unit quaternion.
+pub fn quat_to_mat(q: Quat) -> [f64; 9] {
+    let [w, x, y, z] = q;
+    [
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    ]
+}
+
+/// The rotation `a` then `b` in `a`'s frame: `a * b`.
+pub fn quat_mul(a: Quat, b: Quat) -> Quat {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
 pub fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
@@ -54,25 +80,10 @@ pub fn norm_sq(v: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
-    fn mat_of(q: Quat) -> [f64; 9] {
-        let [w, x, y, z] = q;
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ]
-    }
-
     #[test]
     fn roll_pitch_round_trip() {
         for &(r, p) in &[(0.3, -0.4), (-2.5, 1.2), (3.0, 0.0), (0.0, -1.5)] {
-            let (r2, p2) = roll_pitch(&mat_of(quat_from_rpy(r, p, 0.0)));
+            let (r2, p2) = roll_pitch(&quat_to_mat(quat_from_rpy(r, p, 0.0)));
             assert!(
                 (r - r2).abs() < 1e-9 && (p - p2).abs() < 1e-9,
                 "{r},{p} -> {r2},{p2}"
@@ -82,7 +93,7 @@ mod tests {
 
     #[test]
     fn gravity_in_body_frame_of_upside_down_body() {
-        let m = mat_of(quat_from_rpy(std::f64::consts::PI, 0.0, 0.0));
+        let m = quat_to_mat(quat_from_rpy(std::f64::consts::PI, 0.0, 0.0));
         let g = world_to_body(&m, &[0.0, 0.0, -1.0]);
         assert!((g[2] - 1.0).abs() < 1e-9);
         let back = body_to_world(&m, &g);

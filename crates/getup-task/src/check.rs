@@ -107,6 +107,20 @@ fn hold_env(robot: &Arc<Robot>, cfg: &TaskConfig, posture: &str) -> (FallRecover
     (e, obs)
 }
 
+/// The base height after the standing targets are held for [`STANDING_SECONDS`] (None: the
+/// simulation blew up): what `getup import` writes as `nominal_height`.
+pub fn settled_standing_height(robot: &Arc<Robot>) -> Option<f64> {
+    let cfg = TaskConfig::default();
+    let (mut e, mut obs) = hold_env(robot, &cfg, &robot.spec.base.standing_posture);
+    let a = e.hold_action();
+    for _ in 0..(STANDING_SECONDS * cfg.policy_hz) as usize {
+        if e.step(&a, &mut obs).unstable {
+            return None;
+        }
+    }
+    Some(e.status().base_height)
+}
+
 /// Standing, its targets held: on the feet alone, every foot down, at the nominal height.
 fn standing(robot: &Arc<Robot>, cfg: &TaskConfig) -> Check {
     let name = &robot.spec.base.standing_posture;
