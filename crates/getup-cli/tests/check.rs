@@ -128,3 +128,12 @@ fn import_writes_a_folder_that_check_passes() {
         "{err}"
     );
 }
+
+/// docs/robots.md's worked example, a robot nobody bundled, passes every check.
+#[test]
+fn the_worked_example_go1_passes() {
+    let go1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/robots/go1");
+    let (ok, out, err) = check(go1.to_str().unwrap());
+    assert!(ok, "{out}{err}");
+    assert!(out.contains("all 15 checks passed"), "{out}");
+}

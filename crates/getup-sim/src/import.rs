@@ -501,11 +501,11 @@ pub fn import_urdf(urdf: &Path, options: &ImportOptions) -> Result<Imported> {
             );
         }
     }
-    let height_width = -18.0 / (nominal * nominal);
+    let height_width = -2.0 / (nominal * nominal);
     let _ = writeln!(
         t,
         "\n# Table IV terms; widths c = -2 / x^2 with x this robot's own scale (docs/robots.md):\n\
-         # a third of the standing height, the mean torque limit, the mean velocity limit.\n\
+         # the standing height, the mean torque limit, the mean velocity limit.\n\
          [reward]\n\
          base_pose = {{ weight = 0.3125, width = -1.02 }}\n\
          base_height = {{ weight = 0.3125, width = {} }}\n\
