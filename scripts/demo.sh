@@ -1,22 +1,23 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: fetch MuJoCo, build getup, train A1 to get up for a few
-# minutes, then watch it: a GIF and a snapshot strip of the learned policy from a supine fall,
-# and its success rate over seeded random falls. Then the same for the committed A1 policy.
+# The main job on a fresh machine: fetch MuJoCo, build getup, train A1 until its first successful
+# test rollout (or DEMO_MINUTES, 10 by default, whichever comes first; train's last line says
+# which), then watch it: a GIF and a snapshot strip of the learned policy from a supine fall, and
+# its success over seeded random falls. Then the same for the committed A1 policy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-minutes="${DEMO_MINUTES:-3}"
+minutes="${DEMO_MINUTES:-10}"
 bash scripts/fetch-mujoco.sh
 cargo build --release -p getup-cli
 getup=target/release/getup
 $getup robots
 out="runs/demo-$(date +%Y%m%d-%H%M%S)"
-$getup train --robot a1 --init ksi --seed 0 --out "$out" --minutes "$minutes"
+$getup train --robot a1 --init ksi --seed 0 --out "$out" --minutes "$minutes" --until-stands
 $getup render --policy "$out/policy" --init posture:supine --out "$out/supine.gif" --strip "$out/supine.png"
 $getup eval --policy "$out/policy" --runs 6 | tail -n 2
 echo "learning curve: $out/curve.png, video: $out/supine.gif, snapshots: $out/supine.png"
-if [ -f results/a1-ksi/policy/policy.json ]; then
-  $getup render --policy results/a1-ksi/policy --init posture:supine --out "$out/committed-supine.gif" \
+if [ -f results/a1-motor/policy/policy.json ]; then
+  $getup render --policy results/a1-motor/policy --init posture:supine --out "$out/committed-supine.gif" \
     --strip "$out/committed-supine.png"
-  $getup eval --policy results/a1-ksi/policy --runs 6 | tail -n 2
+  $getup eval --policy results/a1-motor/policy --runs 6 | tail -n 2
   echo "committed policy: $out/committed-supine.gif"
 fi

@@ -38,9 +38,12 @@ fn a_bundled_robot_passes() {
     assert!(!out.contains("FAIL"));
 }
 
+/// (name, the edit of robot.toml, the failing line, a word of its fix)
+type BrokenCase = (&'static str, fn(String) -> String, &'static str, &'static str);
+
 #[test]
 fn broken_robots_fail_with_the_check_named_and_a_fix() {
-    let cases: [(&str, fn(String) -> String, &str, &str); 3] = [
+    let cases: [BrokenCase; 3] = [
         (
             "mass",
             |s| s.replace("reference_mass = 12.0", "reference_mass = 30.0"),

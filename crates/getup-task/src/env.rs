@@ -674,7 +674,7 @@ impl FallRecovery {
             self.cfg.episode_seconds,
             self.world.robot.total_mass,
         );
-        self.noise_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x4E01_5E);
+        self.noise_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x004E_015E);
         self.apply_draw(Some(draw));
     }
 

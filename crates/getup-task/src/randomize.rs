@@ -87,7 +87,7 @@ impl Randomize {
             ("motor_strength", self.motor_strength),
             ("pd_gains", self.pd_gains),
         ] {
-            if !(v >= 0.0 && v < 1.0) {
+            if !(0.0..1.0).contains(&v) {
                 return Err(format!(
                     "randomize.{name} ({v}) must lie in [0, 1) (a share)"
                 ));
