@@ -299,36 +299,53 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     Ok(())
 }
 
-/// Wall-clock from a fresh start to the first successful deterministic test rollout of A1 with
-/// KSI (seed 0, the defaults), as `getup train --robot a1 --until-stands --minutes <budget>`
-/// measures it, in a scratch folder that is removed afterwards.
-pub fn end_to_end(budget_minutes: f64) -> Result<()> {
-    let cfg = crate::default_train_config("a1", InitMode::Ksi, 0, false);
-    let out = std::env::temp_dir().join(format!("getup-bench-e2e-{}", std::process::id()));
-    std::fs::remove_dir_all(&out).ok();
-    let trained = crate::train::train(
-        cfg,
-        &out,
-        crate::train::Budget::Minutes(budget_minutes),
-        false,
-        None,
-        true,
-        false,
-    );
-    let rows = trained.and_then(|()| crate::train::read_curve(&out.join("curve.csv")));
-    std::fs::remove_dir_all(&out).ok();
-    let rows = rows?;
-    match rows.iter().find(|r| r.test_success) {
-        Some(r) => println!(
-            "end to end (A1, KSI, seed 0): first successful test rollout at episode {} after {:.1} min ({} samples)",
-            r.episode,
-            r.wall_seconds / 60.0,
-            r.transitions
-        ),
-        None => println!(
-            "end to end (A1, KSI, seed 0): no successful test rollout within {budget_minutes} min ({} episodes)",
-            rows.len()
-        ),
+/// What a user waits for, per robot, from a fresh start with `getup train`'s defaults (KSI, seed
+/// 0): the wall-clock, samples and updates to the first successful test rollout and to a policy
+/// that stands from 90 % of the run's fixed seeded validation falls, as `getup train --robot R
+/// --until-success 0.9 --minutes <budget>` measures them, in scratch folders removed afterwards.
+pub fn end_to_end(robots: &[String], budget_minutes: f64) -> Result<()> {
+    for robot in robots {
+        let cfg = crate::default_train_config(robot, InitMode::Ksi, 0, false);
+        let (falls, confirm_falls) = (
+            cfg.validation_falls + cfg.validation_confirm_falls,
+            cfg.validation_confirm_falls,
+        );
+        let out = std::env::temp_dir().join(format!("getup-bench-e2e-{}", std::process::id()));
+        std::fs::remove_dir_all(&out).ok();
+        let trained = crate::train::train(
+            cfg,
+            &out,
+            crate::train::Budget::Minutes(budget_minutes),
+            false,
+            None,
+            crate::train::StopWhen {
+                stands: false,
+                success: Some(0.9),
+            },
+            false,
+        );
+        let rows = trained.and_then(|()| crate::train::read_curve(&out.join("curve.csv")));
+        std::fs::remove_dir_all(&out).ok();
+        let rows = rows?;
+        let at = |r: &crate::train::CurveRow| {
+            format!(
+                "episode {}, {:.1} min, {} samples, {} updates",
+                r.episode,
+                r.wall_seconds / 60.0,
+                r.transitions,
+                r.updates
+            )
+        };
+        let first = rows.iter().find(|r| r.test_success);
+        let ninety = rows
+            .iter()
+            .find(|r| crate::train::fixed_falls_share(r, confirm_falls).is_some_and(|s| s >= 0.9));
+        println!(
+            "end to end ({robot}, KSI, seed 0, {budget_minutes} min budget): first stand: {}; \
+             90 % of {falls} fixed falls: {}",
+            first.map_or("none".into(), at),
+            ninety.map_or("not reached".into(), at)
+        );
     }
     Ok(())
 }

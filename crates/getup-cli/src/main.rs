@@ -104,8 +104,10 @@ enum Command {
         /// Seconds per measurement.
         #[arg(long, default_value_t = 3.0, value_parser = numbers::positive)]
         seconds: f64,
-        /// Also the end-to-end figure: train A1 (KSI, seed 0, the defaults) until its first
-        /// successful test rollout, within this many minutes, and report the wall-clock.
+        /// Also the end-to-end figures for each of --robots: train (KSI, seed 0, the defaults)
+        /// within this many minutes until a policy stands from 90 % of the fixed validation
+        /// falls, and report the wall-clock, samples and updates to the first successful test
+        /// rollout and to that.
         #[arg(long, value_name = "MINUTES", value_parser = numbers::positive)]
         end_to_end: Option<f64>,
     },
@@ -276,6 +278,12 @@ struct TrainArgs {
     /// wall-clock until the robot first stands), or at the budget if that comes first.
     #[arg(long)]
     until_stands: bool,
+    /// Stop at the first episode whose policy stands from at least this share (0-1] of the
+    /// run's fixed seeded validation falls (8 + 24 by default): the end-to-end benchmark's
+    /// "wall-clock until it stands from 90 %" is `--until-success 0.9`. The last line says
+    /// whether and when it was reached.
+    #[arg(long, value_parser = numbers::share)]
+    until_success: Option<f64>,
     /// A TOML file with any of the run's settings (see a run's config.toml), laid over the defaults
     /// that --robot, --init, --seed and --fixed-entropy pick; --num-envs, --samples-per-episode and
     /// --updates-per-step override it.
@@ -562,7 +570,7 @@ fn run(cli: Cli) -> Result<()> {
             end_to_end,
         } => {
             bench::bench(&robots, seconds)?;
-            end_to_end.map_or(Ok(()), bench::end_to_end)
+            end_to_end.map_or(Ok(()), |m| bench::end_to_end(&robots, m))
         }
         #[cfg(feature = "viewer")]
         Command::View {
@@ -736,7 +744,10 @@ fn run(cli: Cli) -> Result<()> {
                 budget,
                 args.resume,
                 changes,
-                args.until_stands,
+                train::StopWhen {
+                    stands: args.until_stands,
+                    success: args.until_success,
+                },
                 args.restart,
             )
         }

@@ -30,6 +30,16 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A share in (0, 1] (success rates).
+pub fn share(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if x > 0.0 && x <= 1.0 {
+        Ok(x)
+    } else {
+        Err(format!("must be in (0, 1], got {s}"))
+    }
+}
+
 /// A whole number >= 1 (episodes, runs, environments).
 pub fn count(s: &str) -> Result<usize, String> {
     let n: usize = s

@@ -395,6 +395,26 @@ fn config_changes(before: &TrainConfig, after: &TrainConfig) -> Result<Vec<Strin
     Ok(out)
 }
 
+/// The share of the whole fixed set of seeded validation falls an episode's policy stood from:
+/// the confirmed share where the confirmation ran; without confirmation falls, the validation
+/// share; otherwise (the validation falls did not call for it) unknown.
+pub fn fixed_falls_share(row: &CurveRow, confirm_falls: usize) -> Option<f64> {
+    match confirm_falls {
+        0 => row.validation_success,
+        _ => row.confirmed_success,
+    }
+}
+
+/// When a run stops before its budget.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StopWhen {
+    /// At the first successful deterministic test rollout.
+    pub stands: bool,
+    /// At the first episode whose policy stands from at least this share of the fixed seeded
+    /// falls of the validation (`validation_falls` + `validation_confirm_falls`).
+    pub success: Option<f64>,
+}
+
 /// Trains into `out`. With `resume`, continues the run there; `changes` (resume only) then
 /// changes its task, init or validation settings from this episode on, keeping the old
 /// settings as `config-to-episode-<n>.toml`.
@@ -404,7 +424,7 @@ pub fn train(
     budget: Budget,
     resume: bool,
     changes: Option<&Path>,
-    until_stands: bool,
+    stop_when: StopWhen,
     restart: bool,
 ) -> Result<()> {
     let ckpt = out.join("checkpoint");
@@ -462,6 +482,11 @@ pub fn train(
         write_file_atomically(&config_path, toml::to_string_pretty(&cfg)?.as_bytes())?;
     }
     let cfg = cfg;
+    if stop_when.success.is_some() && cfg.validation_falls == 0 {
+        bail!(
+            "--until-success judges the policy on the validation falls: set validation_falls > 0"
+        );
+    }
     // The robot of the run itself: on --resume, the one its config.toml names.
     let robot = load_robot(&cfg.robot)?;
     let envs = (0..cfg.learner.num_envs)
@@ -641,23 +666,28 @@ pub fn train(
         // Level with best/ on best/'s own measure: falls stood from, those on all feet twice.
         let validation_score =
             validation_success.map(|v| v + validation_on_feet as f64 / cfg.validation_falls as f64);
-        let confirmed_success = calls_for_confirmation(
-            validation_score,
-            best.0,
-            cfg.validation_confirm_falls,
-        )
-        .then(|| {
-            let confirmations = evaluate_many(
-                &mut confirm_envs,
-                &sampler,
-                &learner.normalizer,
-                |j, e: &mut FallRecovery, o: &mut [f32]| e.reset(confirm_seed_base + j as u64, o),
-            );
-            let all = (cfg.validation_falls + cfg.validation_confirm_falls) as f64;
-            let stood = validation_stood + confirmations.iter().filter(|r| r.1).count();
-            let on_feet = validation_on_feet + on_all_feet(&confirmations, &confirm_envs);
-            (stood as f64 / all, on_feet as f64 / all)
-        });
+        // --until-success also asks for the whole fixed set once the validation falls reach it.
+        let goal_in_sight = stop_when
+            .success
+            .is_some_and(|g| validation_success.is_some_and(|v| v >= g))
+            && cfg.validation_confirm_falls > 0;
+        let confirmed_success =
+            (calls_for_confirmation(validation_score, best.0, cfg.validation_confirm_falls)
+                || goal_in_sight)
+                .then(|| {
+                    let confirmations = evaluate_many(
+                        &mut confirm_envs,
+                        &sampler,
+                        &learner.normalizer,
+                        |j, e: &mut FallRecovery, o: &mut [f32]| {
+                            e.reset(confirm_seed_base + j as u64, o)
+                        },
+                    );
+                    let all = (cfg.validation_falls + cfg.validation_confirm_falls) as f64;
+                    let stood = validation_stood + confirmations.iter().filter(|r| r.1).count();
+                    let on_feet = validation_on_feet + on_all_feet(&confirmations, &confirm_envs);
+                    (stood as f64 / all, on_feet as f64 / all)
+                });
         let falls_on_all_feet = match confirmed_success {
             Some((_, on_feet)) => Some(on_feet),
             None => (cfg.validation_falls > 0)
@@ -762,7 +792,16 @@ pub fn train(
             save_checkpoint(&mut learner, &ckpt, &header, rows.len(), elapsed(&start))?;
             saved_at = rows.len();
         }
-        if until_stands && test_success {
+        if stop_when.stands && test_success {
+            break;
+        }
+        if let Some(goal) = stop_when.success
+            && fixed_falls_share(
+                rows.last().expect("just pushed"),
+                cfg.validation_confirm_falls,
+            )
+            .is_some_and(|s| s >= goal)
+        {
             break;
         }
     }
@@ -791,6 +830,28 @@ pub fn train(
             None => "no successful test rollout yet".into(),
         }
     );
+    if let Some(goal) = stop_when.success {
+        let falls = cfg.validation_falls + cfg.validation_confirm_falls;
+        let share = |r: &CurveRow| fixed_falls_share(r, cfg.validation_confirm_falls);
+        match rows.iter().find(|r| share(r).is_some_and(|s| s >= goal)) {
+            Some(r) => println!(
+                "reached {:.0} % of the {falls} fixed validation falls ({:.0} %) at episode {}: \
+                 {:.1} min, {} samples, {} updates",
+                100.0 * goal,
+                100.0 * share(r).unwrap_or_default(),
+                r.episode,
+                r.wall_seconds / 60.0,
+                r.transitions,
+                r.updates
+            ),
+            None => println!(
+                "did not reach {:.0} % of the {falls} fixed validation falls within the budget \
+                 (best: {:.0} %)",
+                100.0 * goal,
+                100.0 * rows.iter().filter_map(share).fold(0.0, f64::max)
+            ),
+        }
+    }
     Ok(())
 }
 
@@ -1068,6 +1129,17 @@ mod tests {
         );
         // Without the confirmation the validation share counts, as before.
         assert!(score(&row(Some(1.0), None, 150.0)) > score(&confirmed(0.875, 0.9, 220.0)));
+    }
+
+    #[test]
+    fn until_success_reads_the_whole_fixed_set_of_falls() {
+        let mut r = row(Some(1.0), None, 200.0);
+        // 8/8 validation falls without the confirmation is not yet 90 % of all 32.
+        assert_eq!(fixed_falls_share(&r, 24), None);
+        r.confirmed_success = Some(0.875);
+        assert_eq!(fixed_falls_share(&r, 24), Some(0.875));
+        // Without confirmation falls the validation falls are the whole set.
+        assert_eq!(fixed_falls_share(&r, 0), Some(1.0));
     }
 
     #[test]

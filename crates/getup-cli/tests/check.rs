@@ -39,7 +39,12 @@ fn a_bundled_robot_passes() {
 }
 
 /// (name, the edit of robot.toml, the failing line, a word of its fix)
-type BrokenCase = (&'static str, fn(String) -> String, &'static str, &'static str);
+type BrokenCase = (
+    &'static str,
+    fn(String) -> String,
+    &'static str,
+    &'static str,
+);
 
 #[test]
 fn broken_robots_fail_with_the_check_named_and_a_fix() {

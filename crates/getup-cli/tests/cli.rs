@@ -463,7 +463,8 @@ fn bench_reports_every_figure_for_each_robot() {
         "that floor",
         "policy inference",
         "replay buffer",
-        "end to end (A1, KSI, seed 0): no successful test rollout within 0.001 min (1 episodes)",
+        "end to end (spotmicro, KSI, seed 0, 0.001 min budget): first stand: none; 90 % of 32 \
+         fixed falls: not reached",
     ] {
         assert!(text.contains(needle), "no '{needle}' in\n{text}");
     }
@@ -624,4 +625,43 @@ fn copy_dir(from: &Path, to: &Path) {
             std::fs::copy(&path, &target).unwrap();
         }
     }
+}
+
+#[test]
+fn until_success_refuses_a_share_outside_0_1_and_a_run_without_validation_falls() {
+    let out = getup(&[
+        "train",
+        "--robot",
+        "a1",
+        "--out",
+        "/tmp/unused",
+        "--until-success",
+        "1.5",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("--until-success") && err.contains("(0, 1]"),
+        "{err}"
+    );
+    let (dir, cfg) = scratch_run("until-success", "validation_falls = 0\n");
+    let out = getup(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--episodes",
+        "1",
+        "--until-success",
+        "0.9",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("validation_falls > 0"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("curve.csv").exists(),
+        "refused before any training"
+    );
 }
