@@ -189,6 +189,8 @@ fn committed_policies_still_stand_from_seeded_falls() {
         ("results/b1/policy", 4, 3),
         // The first humanoid that stands (60/60 over eval's 60 falls).
         ("results/sigmaban/policy", 6, 5),
+        // A robot nobody bundled (docs/robots.md's worked example), from its policy's own copy.
+        ("results/go1/policy", 4, 3),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
         let line = text
