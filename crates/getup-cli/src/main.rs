@@ -81,12 +81,12 @@ enum Command {
         /// One label per curve (default: the folder or file name).
         #[arg(long, num_args = 1..)]
         labels: Vec<String>,
-        /// x axis: minutes, episodes or samples.
+        /// x axis: minutes, episodes, samples, or any column of curve.csv.
         #[arg(long, default_value = "minutes")]
         x: String,
-        /// y column: test_return, train_return, train_success, validation_success,
-        /// confirmed_success, posture_success or kept_failed_starts; or stood_from: which key postures one run's
-        /// policy stood up from.
+        /// y: any column of curve.csv (test_return, train_success, validation_success,
+        /// alpha, reward/base_height, ...; true/false as 1/0); or stood_from: which key
+        /// postures one run's policy stood up from.
         #[arg(long, default_value = "test_return")]
         y: String,
         /// Plot each point as the mean of it and the N - 1 before it.

@@ -101,7 +101,14 @@ pub struct CurveRow {
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
+    /// The mean per training step of each reward term (Tables IV-V, weighted), written as
+    /// `reward/<term>` columns after the others (absent in older curves).
+    #[serde(skip)]
+    pub reward_terms: Vec<(String, f64)>,
 }
+
+/// Prefix of the reward-term columns of `curve.csv`.
+const REWARD_COLUMN: &str = "reward/";
 
 pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
     serde_json::json!({ "robot": cfg.robot, "init": cfg.init.to_string(), "task": cfg.task })
@@ -224,19 +231,75 @@ fn posture_names(robot: &getup_sim::Robot) -> Vec<String> {
 }
 
 pub fn read_curve(path: &Path) -> Result<Vec<CurveRow>> {
+    let parsing = || format!("parsing {}", path.display());
     let mut r =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    r.deserialize()
-        .collect::<Result<Vec<CurveRow>, _>>()
-        .with_context(|| format!("parsing {}", path.display()))
+    let headers = r.headers().with_context(parsing)?.clone();
+    let terms: Vec<(usize, String)> = headers
+        .iter()
+        .enumerate()
+        .filter_map(|(i, h)| h.strip_prefix(REWARD_COLUMN).map(|t| (i, t.to_string())))
+        .collect();
+    let mut rows = Vec::new();
+    for record in r.records() {
+        let record = record.with_context(parsing)?;
+        let mut row: CurveRow = record.deserialize(Some(&headers)).with_context(parsing)?;
+        row.reward_terms = terms
+            .iter()
+            .filter_map(|(i, t)| {
+                let v = record.get(*i)?.parse::<f64>().ok()?;
+                Some((t.clone(), v))
+            })
+            .collect();
+        rows.push(row);
+    }
+    Ok(rows)
 }
 
+/// The curve as CSV: the fields of [`CurveRow`], then one `reward/<term>` column per reward
+/// term any row has (empty where a row lacks it).
 fn write_curve(path: &Path, rows: &[CurveRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
+    let mut terms: Vec<&str> = Vec::new();
+    for (t, _) in rows.iter().flat_map(|r| &r.reward_terms) {
+        if !terms.contains(&t.as_str()) {
+            terms.push(t);
+        }
     }
-    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut out = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(i == 0)
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(Vec::new());
+        w.serialize(r)?;
+        let text = String::from_utf8(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)?;
+        let mut lines = text.lines();
+        if i == 0 {
+            let header = lines.next().unwrap_or_default();
+            out.push(
+                std::iter::once(header.to_string())
+                    .chain(terms.iter().map(|t| format!("{REWARD_COLUMN}{t}")))
+                    .collect::<Vec<_>>()
+                    .join(","),
+            );
+        }
+        let values = terms.iter().map(|t| {
+            r.reward_terms
+                .iter()
+                .find(|(k, _)| k == t)
+                .map_or(String::new(), |(_, v)| v.to_string())
+        });
+        out.push(
+            std::iter::once(lines.next().unwrap_or_default().to_string())
+                .chain(values)
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+    }
+    let mut bytes = out.join("\n").into_bytes();
+    if !bytes.is_empty() {
+        bytes.push(b'\n');
+    }
     write_file_atomically(path, &bytes)
 }
 
@@ -727,6 +790,11 @@ pub fn train(
             alpha: learner.sac.alpha(),
             critic_loss: u.critic_loss,
             entropy: u.entropy,
+            reward_terms: stats
+                .metric_means()
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
         };
         let message = format!(
             "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok){}{} alpha {:.3}",
@@ -933,6 +1001,32 @@ fn trailing_mean(points: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A curve file's header and rows, as text.
+fn read_columns(file: &Path) -> Result<(Vec<String>, Vec<csv::StringRecord>)> {
+    let mut r =
+        csv::Reader::from_path(file).with_context(|| format!("reading {}", file.display()))?;
+    let headers = r
+        .headers()
+        .with_context(|| format!("parsing {}", file.display()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let records = r
+        .records()
+        .collect::<Result<Vec<_>, _>>()
+        .with_context(|| format!("parsing {}", file.display()))?;
+    Ok((headers, records))
+}
+
+/// A cell as a number: numbers as written, true/false as 1/0, empty or other text as none.
+fn cell(record: &csv::StringRecord, i: usize) -> Option<f64> {
+    match record.get(i)?.trim() {
+        "true" => Some(1.0),
+        "false" => Some(0.0),
+        v => v.parse().ok().filter(|v: &f64| v.is_finite()),
+    }
+}
+
 pub fn plot_runs(
     curves: &[PathBuf],
     labels: &[String],
@@ -961,35 +1055,33 @@ pub fn plot_runs(
         } else {
             c.clone()
         };
-        let rows = read_curve(&file)?;
-        let px = |r: &CurveRow| match x {
-            "minutes" => Ok(r.wall_seconds / 60.0),
-            "episodes" => Ok(r.episode as f64),
-            "samples" => Ok(r.transitions as f64),
-            other => bail!("--x {other}: use minutes, episodes or samples"),
+        let (headers, records) = read_columns(&file)?;
+        let column = |name: &str| {
+            headers.iter().position(|h| h == name).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: no column `{name}` (it has: {})",
+                    file.display(),
+                    headers.join(", ")
+                )
+            })
         };
-        let py = |r: &CurveRow| match y {
-            "test_return" => Ok(Some(r.test_return)),
-            "train_return" => Ok(Some(r.train_return)),
-            "train_success" => Ok(Some(r.train_success)),
-            "validation_success" => Ok(r.validation_success),
-            "confirmed_success" => Ok(r.confirmed_success),
-            "posture_success" => Ok(r.posture_success),
-            "kept_failed_starts" => Ok(r.kept_failed_starts.map(|k| k as f64)),
-            other => bail!(
-                "--y {other}: use test_return, train_return, train_success, validation_success, \
-                 confirmed_success, posture_success, kept_failed_starts or stood_from"
-            ),
+        // The x axis: minutes from wall_seconds, episodes, samples, or any column.
+        let (xi, x_scale) = match x {
+            "minutes" => (column("wall_seconds")?, 1.0 / 60.0),
+            "episodes" => (column("episode")?, 1.0),
+            "samples" => (column("transitions")?, 1.0),
+            other => (column(other)?, 1.0),
         };
+        let yi = column(y)?;
         let mut curve = Vec::new();
-        for r in &rows {
-            if let Some(v) = py(r)? {
-                curve.push((px(r)?, v));
+        for r in &records {
+            if let (Some(px), Some(py)) = (cell(r, xi), cell(r, yi)) {
+                curve.push((px * x_scale, py));
             }
         }
-        if curve.is_empty() && !rows.is_empty() {
+        if curve.is_empty() && !records.is_empty() {
             bail!(
-                "{}: no {y} column (a run without validation falls, postures or failed-start replay)",
+                "{}: the {y} column is empty (a run without validation falls, postures or failed-start replay)",
                 file.display()
             );
         }
@@ -1052,7 +1144,74 @@ mod tests {
             alpha: 0.0,
             critic_loss: 0.0,
             entropy: 0.0,
+            reward_terms: Vec::new(),
         }
+    }
+
+    #[test]
+    fn reward_terms_round_trip_through_curve_csv_and_older_curves_still_read() {
+        let dir = std::env::temp_dir().join(format!("getup-curve-terms-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("curve.csv");
+        let mut a = row(Some(0.5), None, 100.0);
+        a.reward_terms = vec![("base_pose".into(), 0.25), ("base_height".into(), 0.125)];
+        let mut b = row(None, None, 120.0);
+        b.episode = 2;
+        b.stood_from = Some("standing sitting".into());
+        b.reward_terms = vec![("base_pose".into(), 0.5)];
+        write_curve(&path, &[a.clone(), b.clone()]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(header.starts_with("episode,transitions,"), "{header}");
+        assert!(
+            header.ends_with(",entropy,reward/base_pose,reward/base_height"),
+            "{header}"
+        );
+        // The second row has no base_height: an empty cell.
+        assert!(text.lines().nth(2).unwrap().ends_with(",0.5,"), "{text}");
+        let back = read_curve(&path).unwrap();
+        assert_eq!(back[0].reward_terms, a.reward_terms);
+        assert_eq!(back[1].reward_terms, b.reward_terms);
+        assert_eq!(back[1].stood_from, b.stood_from);
+        // A curve from before the columns existed reads, with no terms.
+        let old: Vec<&str> = text
+            .lines()
+            .map(|l| l.rsplitn(3, ',').nth(2).unwrap())
+            .collect();
+        std::fs::write(&path, old.join("\n") + "\n").unwrap();
+        let back = read_curve(&path).unwrap();
+        assert_eq!(back.len(), 2);
+        assert!(back[0].reward_terms.is_empty());
+        // `getup plot` reads any column, the reward terms included.
+        let out = dir.join("terms.png");
+        write_curve(&path, &[a, b]).unwrap();
+        plot_runs(
+            &[path.clone()],
+            &[],
+            "episodes",
+            "reward/base_pose",
+            1,
+            &out,
+            "t",
+        )
+        .unwrap();
+        assert!(out.is_file());
+        let err = plot_runs(
+            &[path.clone()],
+            &[],
+            "episodes",
+            "reward/nope",
+            1,
+            &out,
+            "t",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("no column `reward/nope`") && err.contains("reward/base_pose"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -59,6 +59,28 @@ pub struct CollectStats {
     /// Sum of rewards and success flags of episodes that ended during the call.
     pub episode_returns: Vec<f64>,
     pub episode_successes: Vec<bool>,
+    /// Sums over every step of the call of the environments' named metrics (`Env::metrics`,
+    /// e.g. each reward term), and how many steps they sum.
+    pub metric_sums: Vec<(&'static str, f64)>,
+    pub metric_steps: usize,
+}
+
+impl CollectStats {
+    /// The mean per step of each named metric over the call, in the order first seen.
+    pub fn metric_means(&self) -> Vec<(&'static str, f64)> {
+        let n = self.metric_steps.max(1) as f64;
+        self.metric_sums.iter().map(|&(k, v)| (k, v / n)).collect()
+    }
+}
+
+/// Adds `(name, value)` pairs into `sums` by name, keeping the order names were first seen.
+fn add_metrics(sums: &mut Vec<(&'static str, f64)>, values: &[(&'static str, f64)]) {
+    for &(name, v) in values {
+        match sums.iter_mut().find(|(k, _)| *k == name) {
+            Some((_, sum)) => *sum += v,
+            None => sums.push((name, v)),
+        }
+    }
 }
 
 pub struct Learner<E: Env> {
@@ -245,6 +267,10 @@ impl<E: Env> Learner<E> {
     fn absorb(&mut self, round: Vec<EnvRound>, stats: &mut CollectStats) {
         let ready = (self.transitions as usize) >= self.cfg.warmup_steps;
         let steps = round.first().map_or(0, |r| r.steps.len());
+        for r in &round {
+            add_metrics(&mut stats.metric_sums, &r.metric_sums);
+            stats.metric_steps += r.steps.len();
+        }
         for k in 0..steps {
             for (env, r) in round.iter().enumerate() {
                 let step = r.steps[k];
@@ -284,6 +310,8 @@ struct EnvRound {
     next_obs: Vec<f32>,
     reference: Vec<f32>,
     steps: Vec<crate::env::Step>,
+    /// The environment's named metrics summed over the round's steps.
+    metric_sums: Vec<(&'static str, f64)>,
 }
 
 impl EnvRound {
@@ -319,6 +347,7 @@ fn collect<E: Env>(
             next_obs: vec![0.0; steps * d],
             reference: vec![0.0; steps * a],
             steps: Vec::with_capacity(steps),
+            metric_sums: Vec::new(),
         };
         let mut x = vec![0.0f32; d];
         for k in 0..steps {
@@ -340,7 +369,9 @@ fn collect<E: Env>(
                 }
             }
             let next = &mut r.next_obs[k * d..(k + 1) * d];
-            r.steps.push(slot.step_into(act, next).step);
+            let sums = &mut r.metric_sums;
+            let step = slot.step_into_observed(act, next, |e| add_metrics(sums, &e.metrics()));
+            r.steps.push(step.step);
         }
         r
     })

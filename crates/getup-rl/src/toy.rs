@@ -78,4 +78,13 @@ impl Env for PointMass {
         out.iter_mut().for_each(|o| *o = 0.0);
         true
     }
+
+    /// The reward of the last step (as the task reports its terms) and the step count.
+    fn metrics(&self) -> Vec<(&'static str, f64)> {
+        let d2 = self.p[0] * self.p[0] + self.p[1] * self.p[1];
+        vec![
+            ("reward", (-d2 / 0.1).exp() as f32 as f64),
+            ("step", self.t as f64),
+        ]
+    }
 }

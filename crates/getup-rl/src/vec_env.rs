@@ -173,7 +173,19 @@ impl<E: Env> EnvSlot<'_, E> {
     /// episode ended, resets into the environment's next seed (`observation()` then holds the
     /// new episode's first observation), as [`VecEnv::step`] does.
     pub fn step_into(&mut self, action: &[f32], next: &mut [f32]) -> VecStep {
+        self.step_into_observed(action, next, |_| {})
+    }
+
+    /// As [`EnvSlot::step_into`], with `observe` shown the environment right after its step,
+    /// before an ended episode resets it (its metrics are the step's).
+    pub fn step_into_observed(
+        &mut self,
+        action: &[f32],
+        next: &mut [f32],
+        observe: impl FnOnce(&E),
+    ) -> VecStep {
         let s = self.env.step(action, next);
+        observe(self.env);
         if s.done() {
             self.env.reset(*self.next_seed, self.obs);
             *self.next_seed += self.seed_stride;

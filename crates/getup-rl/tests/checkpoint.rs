@@ -154,3 +154,29 @@ fn a_zero_fixed_temperature_survives_a_resume() {
     assert_eq!(a.sac.act(&obs, 1, true), b.sac.act(&obs, 1, true));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The learner averages the environments' named metrics over every step it collects, each
+/// read before an ended episode resets (the task's reward terms become curve columns so).
+#[test]
+fn collected_metrics_are_per_step_means_read_before_each_reset() {
+    let mut learner = learner_with(0, 0.0);
+    // Two environments, 50-step episodes: 100 transitions in rounds of 2 x 16 make 128.
+    let stats = learner.run(2 * PointMass::HORIZON);
+    let means = stats.metric_means();
+    let names: Vec<&str> = means.iter().map(|m| m.0).collect();
+    assert_eq!(names, ["reward", "step"]);
+    assert_eq!(stats.metric_steps, stats.transitions);
+    // Each episode's steps count 1..=50 (its last read before the reset), then the next 1..14.
+    let per_env: f64 = (1..=50).chain(1..=14).map(|t| t as f64).sum();
+    assert_eq!(stats.transitions, 2 * 64);
+    assert!(
+        (means[1].1 - 2.0 * per_env / 128.0).abs() < 1e-9,
+        "{means:?}"
+    );
+    // The reward metric sums to the rewards of the finished episodes plus the running ones.
+    let finished: f64 = stats.episode_returns.iter().sum();
+    assert!(
+        means[0].1 * 128.0 >= finished - 1e-6,
+        "{means:?} vs {finished}"
+    );
+}
