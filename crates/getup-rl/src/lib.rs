@@ -2,7 +2,8 @@
 //! on small environments written here.
 
 pub mod checkpoint;
-pub mod env;
+/// The environment interface, from its own crate (the task implements it without the learner).
+pub use getup_env as env;
 pub mod floor;
 pub mod fused;
 pub mod kernel;

@@ -3,7 +3,7 @@
 //! the bound, and on failure the fix to try.
 
 use crate::{FallRecovery, InitMode, TaskConfig, observation_size};
-use getup_rl::Env;
+use getup_env::Env;
 use getup_sim::Robot;
 use std::sync::Arc;
 
@@ -218,7 +218,7 @@ fn posture(robot: &Arc<Robot>, cfg: &TaskConfig, name: &str) -> Vec<Check> {
     let (mut e, mut obs) = hold_env(robot, cfg, name);
     let start = e.world().base_position();
     let a = e.hold_action();
-    let mut last = getup_rl::Step::default();
+    let mut last = getup_env::Step::default();
     for _ in 0..cfg.policy_hz as usize {
         last = e.step(&a, &mut obs);
     }

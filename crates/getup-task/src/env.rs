@@ -24,7 +24,7 @@ use crate::init::InitMode;
 use crate::randomize::Draw;
 use crate::reward::{self, RewardInputs, RewardTargets, RewardTerms};
 use crate::stance::{StanceInputs, stance_steps};
-use getup_rl::{Env, Step};
+use getup_env::{Env, Step};
 use getup_sim::math::{self, quat_from_rpy};
 use getup_sim::{Robot, StepHealth, World};
 use rand::{Rng, SeedableRng};
