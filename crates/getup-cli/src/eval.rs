@@ -4,7 +4,7 @@
 //! friction, pushes), make the robustness sweeps.
 
 use crate::load_robot;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use getup_rl::{Env, Policy};
 use getup_sim::{Robot, Terrain, find_robot};
 use getup_task::{FallRecovery, InitMode, Push, TaskConfig};
@@ -12,21 +12,10 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Evaluation starts are seeded from here on; training seeds stay far below.
-pub const EVAL_SEED_BASE: u64 = 1_000_000_000;
-
-/// Evaluation starts from RSI poses dropped and left to settle this long (s) before the episode,
-/// so every start is a robot lying still on the ground.
-pub const FALLEN_SETTLE_SECONDS: f64 = 2.0;
-
-/// Uneven ground (IV.E.1): slopes of this width (m) over a square of this half side (m).
-pub const SLOPE_WIDTH: f64 = 0.1;
-pub const TERRAIN_HALF_EXTENT: f64 = 4.0;
-
-/// Pushes (IV.E.3): sideways for this long (s), this far into the episode (s), when a
-/// recovering robot is usually up.
-pub const PUSH_SECONDS: f64 = 0.2;
-pub const PUSH_AT_SECONDS: f64 = 5.0;
+// The protocol's constants live with the task (`getup_task::protocol`).
+pub use getup_task::protocol::{
+    EVAL_SEED_BASE, PUSH_AT_SECONDS, PUSH_SECONDS, SLOPE_WIDTH, TERRAIN_HALF_EXTENT, eval_task,
+};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunResult {
@@ -139,16 +128,9 @@ pub fn policy_dir(path: &Path) -> PathBuf {
 pub fn policy_info(path: &Path) -> Result<PolicyInfo> {
     let dir = &policy_dir(path);
     let meta = getup_rl::checkpoint::read_meta(dir).map_err(anyhow::Error::msg)?;
-    let robot = meta.task["robot"]
-        .as_str()
-        .map(String::from)
-        .with_context(|| format!("{}: header names no robot", dir.display()))?;
-    let task = match meta.task.get("task") {
-        Some(t) => serde_json::from_value(t.clone()).with_context(|| {
-            format!("{}: header's task settings are not readable", dir.display())
-        })?,
-        None => TaskConfig::default(),
-    };
+    let trained = getup_task::protocol::TrainedTask::from_header(&meta.task)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let (robot, task) = (trained.robot, trained.task);
     Ok(PolicyInfo {
         path: dir.to_path_buf(),
         robot_source: crate::policy_robot::robot_source(dir, &robot)?,
@@ -180,25 +162,6 @@ pub fn policy_env(policy: &Path, init: &InitMode) -> Result<PolicyEnv> {
         env,
         policy,
     })
-}
-
-pub use getup_task::POSTURE_JITTER;
-
-/// The task a policy was trained on, set up for evaluation from `init`: RSI starts settle first,
-/// key-posture starts are jittered.
-pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
-    let mut task = policy_task.clone();
-    // Evaluation starts are its own seeded falls and the postures asked for, never the
-    // training's kept failures or points between postures.
-    task.failed_start_replay = 0.0;
-    task.ksi_edge_blend = 0.0;
-    task.randomize = Default::default();
-    if *init == InitMode::Rsi {
-        task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
-    } else {
-        task.ksi_joint_jitter = POSTURE_JITTER;
-    }
-    task
 }
 
 /// Runs `runs` episodes of each policy from the same seeded starts, in parallel.
@@ -325,26 +288,27 @@ fn run_episode(
     let start = env.start_posture().unwrap_or("random fall").to_string();
     let dt = 1.0 / task.policy_hz;
     let push_step = push.map(|p| (p.start_seconds / dt).round() as usize);
-    let (mut ret, mut first, mut last) = (0.0, None, getup_rl::Step::default());
-    let (mut standing_at_push, mut fell) = (None, false);
-    for k in 0.. {
-        if Some(k) == push_step {
-            standing_at_push = Some(last.success);
-        }
-        let a = policy.act(&obs);
-        let s = env.step(&a, &mut obs);
-        ret += s.reward as f64;
-        if s.success && first.is_none() {
-            first = Some((k + 1) as f64 * dt);
-        }
-        if standing_at_push == Some(true) && !s.success {
-            fell = true;
-        }
-        last = s;
-        if s.done() {
-            break;
-        }
-    }
+    let mut first = None;
+    // Whether it stood when the push began (before the push step acts), then fell.
+    let (mut standing_at_push, mut fell) = ((push_step == Some(0)).then_some(false), false);
+    let episode = getup_rl::run_episode(
+        &mut env,
+        &mut obs,
+        |o| policy.act(o),
+        |_, k, s| {
+            if s.success && first.is_none() {
+                first = Some(k as f64 * dt);
+            }
+            if standing_at_push == Some(true) && !s.success {
+                fell = true;
+            }
+            if Some(k) == push_step {
+                standing_at_push = Some(s.success);
+            }
+            true
+        },
+    );
+    let (ret, last) = (episode.episode_return, episode.last);
     Ok(RunResult {
         policy: info.path.display().to_string(),
         start_seed: seed,
@@ -365,27 +329,4 @@ fn run_episode(
         standing_at_push,
         fell_after_push: standing_at_push.map(|up| up && fell),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn evaluation_starts_are_its_own_whatever_the_training_drew() {
-        let trained = TaskConfig {
-            failed_start_replay: 0.25,
-            ksi_edge_blend: 0.5,
-            ..TaskConfig::default()
-        };
-        let falls = eval_task(&trained, &InitMode::Rsi);
-        assert_eq!(
-            (falls.failed_start_replay, falls.ksi_edge_blend),
-            (0.0, 0.0)
-        );
-        assert_eq!(falls.rsi_settle_seconds, FALLEN_SETTLE_SECONDS);
-        let posture = eval_task(&trained, &InitMode::Posture("kneeling".into()));
-        assert_eq!(posture.ksi_edge_blend, 0.0);
-        assert_eq!(posture.ksi_joint_jitter, POSTURE_JITTER);
-    }
 }

@@ -829,50 +829,51 @@ fn rollout(
                 .map(|i| env.target_to_action(i, q[i]) as f32)
                 .collect(),
         };
-        let (mut ret, mut steps) = (0.0, 0);
         let start_position = env.world().base_position();
         let mut moved_first_second = 0.0;
-        let success = loop {
-            let action: Vec<f32> = hold
-                .iter()
-                .map(|&a| {
-                    let u = (a as f64).clamp(-0.999, 0.999).atanh() + normal.sample(&mut rng);
-                    u.tanh() as f32
-                })
-                .collect();
-            let s = env.step(&action, &mut obs);
-            ret += s.reward as f64;
-            steps += 1;
-            if trace.is_some() {
-                let p = env.world().base_position();
-                let st = env.status();
-                trace_rows += &format!(
-                    "{ep},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
-                    steps as f64 / env.config().policy_hz,
-                    p[0],
-                    p[1],
-                    p[2],
-                    st.roll,
-                    st.pitch,
-                    env.world().max_speed(),
-                    s.success
-                );
-            }
-            if steps == env.config().policy_hz.round() as usize {
-                let p = env.world().base_position();
-                moved_first_second = (0..3)
-                    .map(|k| (p[k] - start_position[k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-            }
-            if s.done() {
-                if s.unstable {
-                    println!("  episode {ep} went UNSTABLE in simulation and was ended");
-                    unstable.push(start_seed + ep);
+        let policy_hz = env.config().policy_hz;
+        let episode = getup_rl::run_episode(
+            &mut env,
+            &mut obs,
+            |_| {
+                hold.iter()
+                    .map(|&a| {
+                        let u = (a as f64).clamp(-0.999, 0.999).atanh() + normal.sample(&mut rng);
+                        u.tanh() as f32
+                    })
+                    .collect()
+            },
+            |env, steps, s| {
+                if trace.is_some() {
+                    let p = env.world().base_position();
+                    let st = env.status();
+                    trace_rows += &format!(
+                        "{ep},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
+                        steps as f64 / policy_hz,
+                        p[0],
+                        p[1],
+                        p[2],
+                        st.roll,
+                        st.pitch,
+                        env.world().max_speed(),
+                        s.success
+                    );
                 }
-                break s.success && !s.unstable;
-            }
-        };
+                if steps == policy_hz.round() as usize {
+                    let p = env.world().base_position();
+                    moved_first_second = (0..3)
+                        .map(|k| (p[k] - start_position[k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                }
+                true
+            },
+        );
+        if episode.last.unstable {
+            println!("  episode {ep} went UNSTABLE in simulation and was ended");
+            unstable.push(start_seed + ep);
+        }
+        let (success, steps, ret) = (episode.succeeded(), episode.steps, episode.episode_return);
         let st = env.status();
         println!(
             "episode {ep}: start {start:<12} steps {steps} return {ret:7.2} base moved {moved_first_second:.3} m in the first second, final height {:.3} m success {success}",

@@ -111,7 +111,7 @@ pub struct CurveRow {
 const REWARD_COLUMN: &str = "reward/";
 
 pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
-    serde_json::json!({ "robot": cfg.robot, "init": cfg.init.to_string(), "task": cfg.task })
+    getup_task::protocol::TrainedTask::new(&cfg.robot, &cfg.init, &cfg.task).to_header()
 }
 
 /// Whether a checkpoint's header (from [`task_header`]) names this run's robot, initial states and

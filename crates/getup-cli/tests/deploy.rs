@@ -33,9 +33,8 @@ fn a1() -> Arc<Robot> {
 /// The policy's own task, with random falls settled first (as `getup eval` starts them).
 fn policy_task() -> TaskConfig {
     let meta = getup_rl::checkpoint::read_meta(&repo().join(POLICY)).unwrap();
-    let mut task: TaskConfig = serde_json::from_value(meta.task["task"].clone()).unwrap();
-    task.rsi_settle_seconds = 2.0;
-    task
+    let trained = getup_task::protocol::TrainedTask::from_header(&meta.task).unwrap();
+    getup_task::protocol::eval_task(&trained.task, &getup_task::InitMode::Rsi)
 }
 
 fn load_policy() -> Policy {

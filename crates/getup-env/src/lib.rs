@@ -39,3 +39,101 @@ pub trait Env: Send {
         Vec::new()
     }
 }
+
+/// What one episode gave.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Episode {
+    /// Steps taken.
+    pub steps: usize,
+    /// Sum of the steps' rewards.
+    pub episode_return: f64,
+    /// The last step (its `success` is the task's verdict at the end).
+    pub last: Step,
+}
+
+impl Episode {
+    /// The episode ended standing: the task's success held at its end and nothing blew up.
+    pub fn succeeded(&self) -> bool {
+        self.last.success && !self.last.unstable
+    }
+}
+
+/// The one episode loop: steps `env` from the observation in `obs` (write it with `reset`
+/// first) until the episode ends. `act` gives each action from the observation; `after` sees
+/// the environment after each step with the step's number (from 1) and what it reported, and
+/// ends the episode early by returning false.
+pub fn run_episode<E: Env + ?Sized>(
+    env: &mut E,
+    obs: &mut [f32],
+    mut act: impl FnMut(&[f32]) -> Vec<f32>,
+    mut after: impl FnMut(&mut E, usize, &Step) -> bool,
+) -> Episode {
+    let mut episode = Episode::default();
+    loop {
+        let a = act(obs);
+        let s = env.step(&a, obs);
+        episode.steps += 1;
+        episode.episode_return += s.reward as f64;
+        episode.last = s;
+        if !after(env, episode.steps, &s) || s.done() {
+            return episode;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Counts steps; ends (truncated) at 5, succeeds from step 3 on.
+    struct Counter(usize);
+
+    impl Env for Counter {
+        fn obs_dim(&self) -> usize {
+            1
+        }
+        fn act_dim(&self) -> usize {
+            1
+        }
+        fn reset(&mut self, _seed: u64, obs: &mut [f32]) {
+            self.0 = 0;
+            obs[0] = 0.0;
+        }
+        fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Step {
+            self.0 += 1;
+            obs[0] = self.0 as f32;
+            Step {
+                reward: action[0],
+                truncated: self.0 >= 5,
+                success: self.0 >= 3,
+                ..Default::default()
+            }
+        }
+    }
+
+    #[test]
+    fn an_episode_runs_to_its_end_or_until_told_to_stop() {
+        let mut env = Counter(0);
+        let mut obs = [0.0];
+        env.reset(0, &mut obs);
+        let mut seen = Vec::new();
+        let e = run_episode(
+            &mut env,
+            &mut obs,
+            |o| vec![o[0] + 1.0],
+            |_, k, s| {
+                seen.push((k, s.success));
+                true
+            },
+        );
+        // Actions 1..=5 from observations 0..=4.
+        assert_eq!((e.steps, e.episode_return, e.succeeded()), (5, 15.0, true));
+        assert_eq!(
+            seen,
+            [(1, false), (2, false), (3, true), (4, true), (5, true)]
+        );
+        env.reset(0, &mut obs);
+        let e = run_episode(&mut env, &mut obs, |_| vec![1.0], |_, k, _| k < 2);
+        assert_eq!((e.steps, e.succeeded()), (2, false));
+    }
+}

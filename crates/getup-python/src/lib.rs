@@ -250,6 +250,7 @@ struct Policy {
     // (pyo3 places the struct inside it; a debug build caught the misaligned access).
     policy: Box<RlPolicy>,
     robot: String,
+    task_json: String,
 }
 
 #[pymethods]
@@ -267,8 +268,14 @@ impl Policy {
                 ))
             })?;
         let policy = Box::new(RlPolicy::load(&dir, None).map_err(value_error)?);
-        let robot = policy.meta.task["robot"].as_str().unwrap_or("").to_string();
-        Ok(Policy { policy, robot })
+        let trained = getup_task::protocol::TrainedTask::from_header(&policy.meta.task)
+            .map_err(|e| value_error(format!("{}: {e}", dir.display())))?;
+        let task_json = serde_json::to_string(&trained.task).map_err(value_error)?;
+        Ok(Policy {
+            policy,
+            robot: trained.robot,
+            task_json,
+        })
     }
 
     #[getter]
@@ -284,7 +291,7 @@ impl Policy {
     /// The task settings the policy was trained with, as JSON (for `getup.make(..., task=)`).
     #[getter]
     fn task_json(&self) -> String {
-        self.policy.meta.task["task"].to_string()
+        self.task_json.clone()
     }
 
     /// The deterministic action for one observation.

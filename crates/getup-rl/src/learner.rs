@@ -420,16 +420,16 @@ fn rollout<E: Env>(
 ) -> (f64, bool, usize) {
     let mut obs = vec![0.0f32; env.obs_dim()];
     start(env, &mut obs);
-    let (mut ret, mut steps) = (0.0, 0);
-    loop {
-        let mut x = obs.clone();
-        normalizer.apply(&mut x);
-        let a = act(&x);
-        let s = env.step(&a, &mut obs);
-        ret += s.reward as f64;
-        steps += 1;
-        if s.done() {
-            return (ret, s.success && !s.unstable, steps);
-        }
-    }
+    let mut x = vec![0.0f32; obs.len()];
+    let e = getup_env::run_episode(
+        env,
+        &mut obs,
+        |o| {
+            x.copy_from_slice(o);
+            normalizer.apply(&mut x);
+            act(&x)
+        },
+        |_, _, _| true,
+    );
+    (e.episode_return, e.succeeded(), e.steps)
 }

@@ -16,7 +16,7 @@ pub mod toy;
 pub mod vec_env;
 
 pub use checkpoint::{CheckpointError, Policy, PolicyMeta};
-pub use env::{Env, Step};
+pub use env::{Env, Episode, Step, run_episode};
 pub use learner::{CollectStats, Learner, LearnerConfig, evaluate, evaluate_many};
 pub use normalizer::Normalizer;
 pub use replay::{Batch, Replay};

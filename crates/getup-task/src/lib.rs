@@ -7,6 +7,7 @@ pub mod check;
 pub mod config;
 pub mod env;
 pub mod init;
+pub mod protocol;
 pub mod randomize;
 pub mod reward;
 pub mod stance;
