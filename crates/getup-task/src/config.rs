@@ -62,7 +62,7 @@ pub struct TaskConfig {
     /// range (III.C: "re-scaled to the limits of each joint"), linearly on either side of this
     /// centre, so an untrained policy commands roughly this posture instead of the middle of
     /// every range (for A1 the middle of the thigh range points the legs backwards).
-    /// None: the middle of each range.
+    /// None (in a TOML file: `""`): the middle of each range, as in the paper.
     pub action_center_posture: Option<String>,
     /// If set, the map is cubic on each side of the centre with this slope there (rad per action
     /// unit), still reaching both ends of the range: exploration noise around the centre posture

@@ -183,7 +183,9 @@ impl FallRecovery {
         init.check(&robot.spec)?;
         let layout = ObsLayout::of(&robot);
         let n = robot.dof();
-        let action_center: Vec<f64> = match &cfg.action_center_posture {
+        // "" is how a TOML file says none (the paper's map; configs/paper.toml).
+        let center_posture = cfg.action_center_posture.as_ref().filter(|n| !n.is_empty());
+        let action_center: Vec<f64> = match center_posture {
             None => robot
                 .joints
                 .iter()

@@ -570,6 +570,12 @@ fn action_map_spans_each_range_and_centres_on_standing() {
         (mid.action_to_target(1, 0.0) - 0.5 * (j.action_range[0] + j.action_range[1])).abs()
             < 1e-12
     );
+    // A TOML file says none with "" (configs/paper.toml): the same map.
+    let paper: getup_task::TaskConfig = toml::from_str("action_center_posture = \"\"").unwrap();
+    let paper = FallRecovery::new(a1(), paper, InitMode::Ksi).unwrap();
+    for k in 0..12 {
+        assert_eq!(paper.action_to_target(k, 0.0), mid.action_to_target(k, 0.0));
+    }
     let bad = TaskConfig {
         action_center_posture: Some("handstand".into()),
         ..TaskConfig::default()
