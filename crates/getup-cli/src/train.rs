@@ -632,6 +632,7 @@ pub fn train(
     bar.set_position(rows.len() as u64);
     let bar_visible = std::io::stderr().is_terminal();
     let start = Instant::now();
+    let rows_at_start = rows.len();
     let elapsed = |s: &Instant| wall_offset + s.elapsed().as_secs_f64();
     // The best score so far, also across a resume: `best/` only ever gets better.
     let mut best = rows.iter().map(score).fold(
@@ -796,9 +797,19 @@ pub fn train(
                 .map(|(k, v)| (k.to_string(), v))
                 .collect(),
         };
+        // What is left of the budget at this session's pace.
+        let done_here = rows.len() + 1 - rows_at_start;
+        let left_seconds = match budget {
+            Budget::Minutes(m) => m * 60.0 - start.elapsed().as_secs_f64(),
+            Budget::Episodes(n) => {
+                let per_episode = start.elapsed().as_secs_f64() / done_here as f64;
+                per_episode * n.saturating_sub(rows.len() + 1) as f64
+            }
+        };
         let message = format!(
-            "samples {} test {:.1}{}{}{} train {:.1} ({:.0}% ok){}{} alpha {:.3}",
+            "samples {} updates {} test {:.1}{}{}{} train {:.1} ({:.0}% ok){}{} alpha {:.3}, {:.0} min left",
             row.transitions,
+            row.updates,
             row.test_return,
             if row.test_success { " STANDS" } else { "" },
             match (row.validation_success, row.confirmed_success) {
@@ -822,7 +833,8 @@ pub fn train(
             },
             row.assist
                 .map_or(String::new(), |a| format!(" assist {:.0}%", 100.0 * a)),
-            row.alpha
+            row.alpha,
+            (left_seconds / 60.0).max(0.0)
         );
         // The bar draws only on a terminal: a run's log (nohup, CI) gets a line per episode.
         if !bar_visible {
