@@ -38,6 +38,21 @@ pub trait Env: Send {
     fn metrics(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
+    /// Adds the last step's metrics into `sums` by name (first-seen order): what the learner
+    /// calls every step. Override to skip the `Vec` that [`Env::metrics`] builds.
+    fn add_metrics_into(&self, sums: &mut Vec<(&'static str, f64)>) {
+        add_metrics(sums, &self.metrics());
+    }
+}
+
+/// Adds `(name, value)` pairs into `sums` by name, keeping the order names were first seen.
+pub fn add_metrics(sums: &mut Vec<(&'static str, f64)>, values: &[(&'static str, f64)]) {
+    for &(name, v) in values {
+        match sums.iter_mut().find(|(k, _)| *k == name) {
+            Some((_, sum)) => *sum += v,
+            None => sums.push((name, v)),
+        }
+    }
 }
 
 /// What one episode gave.

@@ -4,7 +4,7 @@
 use crate::checkpoint::{
     CheckpointError, PolicyMeta, TrainerState, load_checkpoint, save_checkpoint,
 };
-use crate::env::Env;
+use crate::env::{Env, add_metrics};
 use crate::normalizer::Normalizer;
 use crate::replay::{Batch, Replay};
 use crate::sac::{ActorSampler, Sac, SacConfig, UpdateStats};
@@ -70,16 +70,6 @@ impl CollectStats {
     pub fn metric_means(&self) -> Vec<(&'static str, f64)> {
         let n = self.metric_steps.max(1) as f64;
         self.metric_sums.iter().map(|&(k, v)| (k, v / n)).collect()
-    }
-}
-
-/// Adds `(name, value)` pairs into `sums` by name, keeping the order names were first seen.
-fn add_metrics(sums: &mut Vec<(&'static str, f64)>, values: &[(&'static str, f64)]) {
-    for &(name, v) in values {
-        match sums.iter_mut().find(|(k, _)| *k == name) {
-            Some((_, sum)) => *sum += v,
-            None => sums.push((name, v)),
-        }
     }
 }
 
@@ -370,7 +360,7 @@ fn collect<E: Env>(
             }
             let next = &mut r.next_obs[k * d..(k + 1) * d];
             let sums = &mut r.metric_sums;
-            let step = slot.step_into_observed(act, next, |e| add_metrics(sums, &e.metrics()));
+            let step = slot.step_into_observed(act, next, |e| e.add_metrics_into(sums));
             r.steps.push(step.step);
         }
         r

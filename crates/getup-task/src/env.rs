@@ -969,4 +969,9 @@ impl Env for FallRecovery {
     fn metrics(&self) -> Vec<(&'static str, f64)> {
         self.last_reward.terms.clone()
     }
+
+    /// Without the copy: the learner calls this every step.
+    fn add_metrics_into(&self, sums: &mut Vec<(&'static str, f64)>) {
+        getup_env::add_metrics(sums, &self.last_reward.terms);
+    }
 }
