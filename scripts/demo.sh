@@ -11,7 +11,7 @@ cargo build --release -p getup-cli
 getup=target/release/getup
 $getup robots
 out="runs/demo-$(date +%Y%m%d-%H%M%S)"
-$getup train --robot a1 --init ksi --seed 0 --out "$out" --minutes "$minutes" --until-stands
+$getup train --robot a1 --seed 0 --out "$out" --minutes "$minutes" --until-stands
 $getup render --policy "$out/policy" --init posture:supine --out "$out/supine.gif" --strip "$out/supine.png"
 $getup eval --policy "$out/policy" --runs 6 | tail -n 2
 echo "learning curve: $out/curve.png, video: $out/supine.gif, snapshots: $out/supine.png"

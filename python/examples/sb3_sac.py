@@ -8,7 +8,7 @@ protocol. Writes `curve.csv` and `summary.json` into `--out`.
 
     pip install ./python stable-baselines3 torch
     python python/examples/sb3_sac.py --minutes 15 --out runs/sb3-a1
-    getup train --robot a1 --init ksi --minutes 15 --out runs/getup-a1
+    getup train --robot a1 --init ksi --no-recipe --minutes 15 --out runs/getup-a1
     python python/examples/sb3_sac.py --evaluate-getup runs/getup-a1/policy --out runs/getup-a1
 
 Differences that remain (SB3 has no such options): getup's smoothing loss (Table II, 1e-3), its

@@ -305,7 +305,7 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
 /// --until-success 0.9 --minutes <budget>` measures them, in scratch folders removed afterwards.
 pub fn end_to_end(robots: &[String], budget_minutes: f64) -> Result<()> {
     for robot in robots {
-        let cfg = crate::default_train_config(robot, InitMode::Ksi, 0, false);
+        let cfg = crate::default_train_config(robot, None, 0, false)?;
         let (falls, confirm_falls) = (
             cfg.validation_falls + cfg.validation_confirm_falls,
             cfg.validation_confirm_falls,
@@ -315,7 +315,7 @@ pub fn end_to_end(robots: &[String], budget_minutes: f64) -> Result<()> {
         let trained = crate::train::train(
             cfg,
             &out,
-            crate::train::Budget::Minutes(budget_minutes),
+            getup_rl::Budget::Minutes(budget_minutes),
             false,
             None,
             crate::train::StopWhen {
@@ -324,10 +324,12 @@ pub fn end_to_end(robots: &[String], budget_minutes: f64) -> Result<()> {
             },
             false,
         );
-        let rows = trained.and_then(|()| crate::train::read_curve(&out.join("curve.csv")));
+        let rows = trained.and_then(|()| {
+            getup_task::curve::read_curve(&out.join("curve.csv")).map_err(anyhow::Error::msg)
+        });
         std::fs::remove_dir_all(&out).ok();
         let rows = rows?;
-        let at = |r: &crate::train::CurveRow| {
+        let at = |r: &getup_task::curve::CurveRow| {
             format!(
                 "episode {}, {:.1} min, {} samples, {} updates",
                 r.episode,
@@ -337,9 +339,9 @@ pub fn end_to_end(robots: &[String], budget_minutes: f64) -> Result<()> {
             )
         };
         let first = rows.iter().find(|r| r.test_success);
-        let ninety = rows
-            .iter()
-            .find(|r| crate::train::fixed_falls_share(r, confirm_falls).is_some_and(|s| s >= 0.9));
+        let ninety = rows.iter().find(|r| {
+            getup_task::curve::fixed_falls_share(r, confirm_falls).is_some_and(|s| s >= 0.9)
+        });
         println!(
             "end to end ({robot}, KSI, seed 0, {budget_minutes} min budget): first stand: {}; \
              90 % of {falls} fixed falls: {}",

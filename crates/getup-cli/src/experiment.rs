@@ -6,9 +6,10 @@
 
 use crate::eval::{EvalSetup, evaluate_policies, policy_dir};
 use crate::plot::{Band, band_chart};
-use crate::train::{TrainConfig, read_curve};
+use crate::run_config::TrainConfig;
 use anyhow::{Context, Result, bail};
 use getup_task::InitMode;
+use getup_task::curve::read_curve;
 use plotters::style::RGBColor;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
@@ -89,7 +90,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     if args.inits.is_empty() || args.seeds.is_empty() {
         bail!("give at least one --inits and one --seeds value");
     }
-    let defaults = crate::default_train_config(&args.robot, InitMode::Ksi, 0, false);
+    let defaults = crate::default_train_config(&args.robot, None, 0, false)?;
     let base: TrainConfig = match &args.config {
         Some(path) => crate::config_over(defaults, path)?,
         None => defaults,
@@ -195,7 +196,7 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         String::from("init,episode,mean_test_return,std_test_return,seeds,test_success_rate\n");
     let mut bands = Vec::new();
     for (k, init) in args.inits.iter().enumerate() {
-        let curves: Vec<Vec<crate::train::CurveRow>> = runs
+        let curves: Vec<Vec<getup_task::curve::CurveRow>> = runs
             .iter()
             .filter(|r| &r.init == init)
             .filter_map(|r| read_curve(&r.dir.join("curve.csv")).ok())
@@ -203,7 +204,8 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         let longest = curves.iter().map(|c| c.len()).max().unwrap_or(0);
         let mut points = Vec::new();
         for e in 0..longest {
-            let at: Vec<&crate::train::CurveRow> = curves.iter().filter_map(|c| c.get(e)).collect();
+            let at: Vec<&getup_task::curve::CurveRow> =
+                curves.iter().filter_map(|c| c.get(e)).collect();
             let n = at.len() as f64;
             let mean = at.iter().map(|r| r.test_return).sum::<f64>() / n;
             let std = (at

@@ -283,10 +283,10 @@ pub fn export(policy: &Path, out: &Path) -> Result<()> {
         "getup policy for {}: observation -> action; see {YAML_FILE}",
         robot.name()
     );
-    crate::train::write_file_atomically(
+    crate::run_config::write_file_atomically(
         &out.join(ONNX_FILE),
         &net.to_onnx(env!("CARGO_PKG_VERSION"), &doc),
     )?;
-    crate::train::write_file_atomically(&out.join(YAML_FILE), desc.to_yaml().as_bytes())?;
+    crate::run_config::write_file_atomically(&out.join(YAML_FILE), desc.to_yaml().as_bytes())?;
     Ok(())
 }

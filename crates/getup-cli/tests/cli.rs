@@ -208,7 +208,9 @@ replay_capacity = 5000
         &std::fs::read_to_string(dir.join("checkpoint/trainer.json")).unwrap(),
     )
     .unwrap();
-    let saved = trainer["extra"]["failed_starts"].as_array().unwrap();
+    let saved = trainer["extra"]["task_state"]["failed_starts"]
+        .as_array()
+        .unwrap();
     assert_eq!(saved.len(), 2);
     let total: usize = saved.iter().map(|e| e.as_array().unwrap().len()).sum();
     assert_eq!(total, last_kept);
@@ -232,7 +234,7 @@ replay_capacity = 5000
 fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
     // The file is laid over train's defaults, as `train --config` lays it: what it does not
     // name (the confirmation falls) keeps train's default.
-    let settings = tiny_a1_config(1).replace("[task]\n", "[task]\nsuccess_bonus = 0.25\n");
+    let settings = tiny_a1_config(1).replace("success_bonus = 0.0", "success_bonus = 0.25");
     let (dir, cfg) = scratch_run("exp", &settings);
     let args = [
         "experiment",
@@ -326,8 +328,11 @@ fn until_stands_stops_at_the_first_successful_test_rollout() {
         &cfg,
         format!(
             r#"robot = "{}"
+init = "ksi"
 samples_per_episode = 100
 [task]
+failed_start_replay = 0.0
+success_bonus = 0.0
 success_max_tilt = 3.2
 # The untrained policy's mean actions are not quite the standing posture: under the plain
 # torque clipping A1 stays on its feet in the first test rollout (under its motors'
@@ -525,6 +530,9 @@ seed = 0
 samples_per_episode = 100
 checkpoint_every = {checkpoint_every}
 [task]
+# The code's defaults, not A1's recipe: these tests are about the run's mechanics.
+failed_start_replay = 0.0
+success_bonus = 0.0
 [learner]
 num_envs = 2
 warmup_steps = 100

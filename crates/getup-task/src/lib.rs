@@ -5,12 +5,14 @@ pub mod analysis;
 pub mod assist;
 pub mod check;
 pub mod config;
+pub mod curve;
 pub mod env;
 pub mod init;
 pub mod protocol;
 pub mod randomize;
 pub mod reward;
 pub mod stance;
+pub mod validation;
 
 // The robot-side pieces live in getup-deploy, so a deployed policy runs the same code.
 pub use config::{SuccessTest, TaskConfig};

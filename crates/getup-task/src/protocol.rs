@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 /// Evaluation starts are seeded from here on; training seeds stay far below.
 pub const EVAL_SEED_BASE: u64 = 1_000_000_000;
 
+/// A training run's validation falls are seeded from here on, above the evaluation's starts.
+pub const VALIDATION_SEED_BASE: u64 = 2_000_000_000;
+
 /// Evaluation starts from RSI poses dropped and left to settle this long (s) before the episode,
 /// so every start is a robot lying still on the ground.
 pub const FALLEN_SETTLE_SECONDS: f64 = 2.0;

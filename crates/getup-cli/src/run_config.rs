@@ -1,0 +1,154 @@
+//! A training run's settings (`<out>/config.toml`): what they hold, the header that ties a
+//! checkpoint to them, and how a resumed run may change them.
+
+use anyhow::{Context, Result, bail};
+use getup_rl::{LearnerConfig, SacConfig};
+use getup_task::{InitMode, TaskConfig};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Everything a training run depends on; written to `<out>/config.toml`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub robot: String,
+    pub init: InitMode,
+    pub seed: u64,
+    /// Transitions collected per training episode (Table II's "data samples per episode").
+    pub samples_per_episode: usize,
+    /// Save a resumable checkpoint every this many episodes.
+    pub checkpoint_every: usize,
+    /// Deterministic rollouts from this many seeded random falls after every episode, to choose
+    /// `best/` by (beyond the paper; 0: by the test rollout alone). One test start picked
+    /// policies that stood from it but less often from random falls: B1's best test rollout
+    /// stood up from 46 of 60 falls, the run's last policy from 53.
+    #[serde(default)]
+    pub validation_falls: usize,
+    /// This many more seeded random falls (seeds of their own) for a policy whose validation
+    /// falls put it level with `best/` or above; `best/` then ranks by the share over all of
+    /// them (beyond the paper; 0: off). Eight falls tie: 113 of B1's first 329 episodes stood up
+    /// from all eight, and the test return that broke the tie picked a policy that stood from 51
+    /// of `eval`'s 60 falls where the last one stood from 55.
+    #[serde(default)]
+    pub validation_confirm_falls: usize,
+    /// Also a deterministic rollout from every key posture of the robot's graph after every
+    /// episode (beyond the paper): how far up the graph the policy gets up from, which `best/`
+    /// ranks by next. For humanoids, which stand from no random fall for a long time, it is the
+    /// measure of progress that the falls are not.
+    #[serde(default)]
+    pub validation_postures: bool,
+    pub task: TaskConfig,
+    pub learner: LearnerConfig,
+    pub sac: SacConfig,
+}
+
+pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
+    getup_task::protocol::TrainedTask::new(&cfg.robot, &cfg.init, &cfg.task).to_header()
+}
+
+/// Whether a checkpoint's header (from [`task_header`]) names this run's robot, initial states and
+/// task. The task is compared as settings, not as text, so a checkpoint written before a task
+/// setting existed still matches when this run leaves that setting at its default.
+pub fn same_task(saved: &serde_json::Value, cfg: &TrainConfig) -> bool {
+    let task = serde_json::from_value::<getup_task::TaskConfig>(saved["task"].clone());
+    saved["robot"] == cfg.robot.as_str()
+        && saved["init"] == cfg.init.to_string().as_str()
+        && task.is_ok_and(|t| t == cfg.task)
+}
+
+/// A run folder's `config.toml`.
+pub fn read_run_config(path: &Path) -> Result<TrainConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str::<TrainConfig>(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// Settings a resumed run may not change: the learner's saved state was built for them.
+const FIXED_ON_RESUME: [&str; 4] = ["robot", "seed", "learner", "sac"];
+
+/// The run's settings with `changes` (a TOML file, as `--config` takes) laid over them, for a
+/// resumed run that goes on with other settings; refuses a change the checkpoint cannot follow.
+pub fn changed_config(run: &TrainConfig, changes: &Path) -> Result<TrainConfig> {
+    let changed = crate::config_over(run.clone(), changes)?;
+    let (before, after) = (
+        toml::Table::try_from(run)?,
+        toml::Table::try_from(&changed)?,
+    );
+    for key in FIXED_ON_RESUME {
+        if before.get(key) != after.get(key) {
+            bail!(
+                "{}: `{key}` cannot change when a run resumes (its checkpoint was made for it); \
+                 only the task, init and validation settings can",
+                changes.display()
+            );
+        }
+    }
+    Ok(changed)
+}
+
+/// What differs between two configs, as `key: old -> new` lines (nested keys dotted).
+pub fn config_changes(before: &TrainConfig, after: &TrainConfig) -> Result<Vec<String>> {
+    fn walk(prefix: &str, a: &toml::Table, b: &toml::Table, out: &mut Vec<String>) {
+        for (key, new) in b {
+            let name = format!("{prefix}{key}");
+            match (a.get(key), new) {
+                (Some(toml::Value::Table(x)), toml::Value::Table(y)) => {
+                    walk(&format!("{name}."), x, y, out)
+                }
+                (old, new) if old != Some(new) => out.push(format!(
+                    "{name}: {} -> {new}",
+                    old.map_or("(unset)".to_string(), |v| v.to_string())
+                )),
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(
+        "",
+        &toml::Table::try_from(before)?,
+        &toml::Table::try_from(after)?,
+        &mut out,
+    );
+    Ok(out)
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it, renamed into place: a kill
+/// leaves the old file or the new one. A failed write names the file and leaves no `.tmp`.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = written {
+        std::fs::remove_file(&tmp).ok();
+        return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_checkpoint_from_before_a_task_setting_existed_still_resumes() {
+        let cfg = crate::settings::code_defaults("sigmaban", InitMode::Ksi, 0, false);
+        let mut old = task_header(&cfg);
+        // Written by a build that did not know `balance_reflex` yet.
+        old["task"]
+            .as_object_mut()
+            .unwrap()
+            .remove("balance_reflex");
+        assert!(same_task(&old, &cfg));
+        let mut other = cfg.clone();
+        other.task.balance_reflex = false;
+        assert!(!same_task(&old, &other), "the default was on");
+        other.task.balance_reflex = true;
+        other.task.success_bonus = 1.0;
+        assert!(!same_task(&old, &other));
+        let mut a1 = cfg.clone();
+        a1.robot = "a1".into();
+        assert!(!same_task(&old, &a1));
+    }
+}

@@ -1,0 +1,265 @@
+//! Settings files: a run's defaults, a `--config` file laid over them, a `[task]` or
+//! `[randomize]` table read alone.
+
+use crate::args::TrainArgs;
+use crate::run_config;
+use anyhow::{Context, Result};
+use getup_task::{InitMode, TaskConfig};
+use std::path::Path;
+
+/// What a robot trains with unless told otherwise: the recipe that made its kind stand (the
+/// README's results), a shipped file of `configs/` laid over the code's defaults, and an init.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Recipe {
+    /// Four or more feet: random falls beside the key postures, the failed-start replay and a
+    /// success bonus (every quadruped's 60/60).
+    Quadruped,
+    /// Two feet: key postures, the replay, the bonus and the assist-force curriculum
+    /// (Sigmaban's and Valkyrie's results).
+    Humanoid,
+}
+
+impl Recipe {
+    /// The recipe of the robot `name` (a bundled name or a folder), by its number of feet.
+    pub(crate) fn of(name: &str) -> Result<Recipe> {
+        let robot = getup_sim::Robot::load(&getup_sim::find_robot(name)?)?;
+        Ok(match robot.spec.bodies.feet.len() {
+            0..=2 => Recipe::Humanoid,
+            _ => Recipe::Quadruped,
+        })
+    }
+
+    pub(crate) fn init(self) -> InitMode {
+        match self {
+            Recipe::Quadruped => InitMode::KsiRsi,
+            Recipe::Humanoid => InitMode::Ksi,
+        }
+    }
+
+    /// The shipped file (built in, so an installed binary has it) and its name.
+    pub(crate) fn file(self) -> (&'static str, &'static str) {
+        match self {
+            Recipe::Quadruped => (
+                "configs/replay-bonus.toml",
+                include_str!("../../../configs/replay-bonus.toml"),
+            ),
+            Recipe::Humanoid => (
+                "configs/humanoid-assist.toml",
+                include_str!("../../../configs/humanoid-assist.toml"),
+            ),
+        }
+    }
+}
+
+/// The training settings `getup train --robot <robot>` uses without `--config`: the code's
+/// defaults ([`code_defaults`]) with the robot's [`Recipe`] laid over them; `init` None takes the
+/// recipe's.
+pub(crate) fn default_train_config(
+    robot: &str,
+    init: Option<InitMode>,
+    seed: u64,
+    fixed_entropy: bool,
+) -> Result<run_config::TrainConfig> {
+    let recipe = Recipe::of(robot)?;
+    let init = init.unwrap_or(recipe.init());
+    let (name, text) = recipe.file();
+    let file: toml::Table = toml::from_str(text).with_context(|| format!("{name}: not TOML"))?;
+    let mut merged = toml::Table::try_from(code_defaults(robot, init, seed, fixed_entropy))?;
+    overlay(&mut merged, file);
+    toml::Value::Table(merged)
+        .try_into()
+        .with_context(|| format!("{name}: not a training config"))
+}
+
+/// The settings as the code's `Default`s give them (no recipe): Table II and the paper's task,
+/// with what getup adds that changes no result alone (validation falls, the motor model).
+pub(crate) fn code_defaults(
+    robot: &str,
+    init: InitMode,
+    seed: u64,
+    fixed_entropy: bool,
+) -> run_config::TrainConfig {
+    run_config::TrainConfig {
+        robot: robot.to_string(),
+        init,
+        seed,
+        samples_per_episode: 5000,
+        checkpoint_every: 5,
+        validation_falls: 8,
+        validation_confirm_falls: 24,
+        validation_postures: false,
+        task: TaskConfig::default(),
+        learner: getup_rl::LearnerConfig::default(),
+        sac: if fixed_entropy {
+            getup_rl::SacConfig::authors_fixed_entropy()
+        } else {
+            getup_rl::SacConfig::default()
+        },
+    }
+}
+
+pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> {
+    let (robot, init, seed) = (&args.start.robot, args.start.init.clone(), args.start.seed);
+    let defaults = if args.no_recipe {
+        code_defaults(
+            robot,
+            init.unwrap_or(InitMode::Ksi),
+            seed,
+            args.fixed_entropy,
+        )
+    } else {
+        default_train_config(robot, init, seed, args.fixed_entropy)?
+    };
+    let mut cfg = match &args.config {
+        Some(path) => config_over(defaults, path)?,
+        None => defaults,
+    };
+    cfg.learner.seed = cfg.seed;
+    if let Some(n) = args.num_envs {
+        cfg.learner.num_envs = n;
+    }
+    if let Some(n) = args.samples_per_episode {
+        cfg.samples_per_episode = n;
+    }
+    if let Some(u) = args.updates_per_step {
+        cfg.learner.updates_per_step = u;
+    }
+    cfg.sac.check().map_err(|e| {
+        let from = args
+            .config
+            .as_ref()
+            .map_or("the defaults".into(), |p| p.display().to_string());
+        anyhow::anyhow!("{from}: [sac] {e}")
+    })?;
+    Ok(cfg)
+}
+
+/// The settings of the TOML file at `path` laid over `defaults`: a file needs to name only what
+/// it changes (`train --config` and `experiment --config` both read files this way).
+pub(crate) fn config_over(
+    defaults: run_config::TrainConfig,
+    path: &Path,
+) -> Result<run_config::TrainConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let file: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
+    let mut merged = toml::Table::try_from(&defaults)?;
+    overlay(&mut merged, file);
+    toml::Value::Table(merged)
+        .try_into()
+        .with_context(|| format!("{}: not a training config", path.display()))
+}
+
+/// Writes `over` onto `base`, table by table. A table with a `mode` key (a tagged choice such as
+/// `[sac.entropy]`) replaces the default whole, so no field of the other mode is left behind.
+fn overlay(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) if !o.contains_key("mode") => {
+                overlay(b, o)
+            }
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
+    }
+}
+
+/// The `[randomize]` (or `[task.randomize]`) table of a TOML file.
+pub(crate) fn read_randomize(path: &Path) -> Result<getup_task::randomize::Randomize> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let value = table
+        .get("randomize")
+        .or_else(|| table.get("task").and_then(|t| t.get("randomize")))
+        .with_context(|| format!("{}: no [randomize] table", path.display()))?;
+    let r: getup_task::randomize::Randomize = value
+        .clone()
+        .try_into()
+        .with_context(|| format!("{}: [randomize]", path.display()))?;
+    r.check()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(r)
+}
+
+/// A task config from a TOML file: a whole run config (its [task] table is used) or the table alone.
+pub(crate) fn read_task_config(path: &std::path::Path) -> Result<TaskConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let value: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
+    let table = match value.get("task") {
+        Some(toml::Value::Table(t)) => t.clone(),
+        _ => value,
+    };
+    table
+        .try_into()
+        .with_context(|| format!("{}: not a task config", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_configs_are_valid_training_settings() {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        for entry in std::fs::read_dir(&configs).unwrap() {
+            let file = entry.unwrap().path();
+            let defaults = code_defaults("b1", InitMode::KsiRsi, 0, false);
+            let cfg = config_over(defaults, &file).unwrap();
+            cfg.sac.check().unwrap();
+            cfg.task.check().unwrap();
+            // The run's settings hold the file's.
+            fn holds(run: &toml::Value, given: &toml::Value, at: &str) {
+                match given.as_table() {
+                    Some(table) => {
+                        for (key, value) in table {
+                            holds(&run[key.as_str()], value, &format!("{at}.{key}"));
+                        }
+                    }
+                    None => assert_eq!(run, given, "{at}"),
+                }
+            }
+            let run: toml::Value = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
+            let given: toml::Value =
+                toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+            holds(&run, &given, &file.display().to_string());
+        }
+    }
+}
+
+#[cfg(test)]
+mod recipe_tests {
+    use super::*;
+
+    #[test]
+    fn each_robot_kind_trains_with_its_recipe_unless_told_otherwise() {
+        let a1 = default_train_config("a1", None, 3, false).unwrap();
+        assert_eq!(a1.init, InitMode::KsiRsi);
+        assert_eq!(
+            (a1.task.failed_start_replay, a1.task.success_bonus),
+            (0.25, 0.5)
+        );
+        assert!(!a1.task.assist.is_on());
+        let sigmaban = default_train_config("sigmaban", None, 3, false).unwrap();
+        assert_eq!(sigmaban.init, InitMode::Ksi);
+        assert!(sigmaban.task.assist.is_on() && sigmaban.validation_postures);
+        assert_eq!(sigmaban.seed, 3);
+        // An init given on the command line wins over the recipe's.
+        let rsi = default_train_config("a1", Some(InitMode::Rsi), 0, false).unwrap();
+        assert_eq!(rsi.init, InitMode::Rsi);
+        // configs/paper.toml over any recipe is the paper's task: no replay, bonus or assist.
+        let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.toml");
+        for robot in ["a1", "valkyrie"] {
+            let cfg =
+                config_over(default_train_config(robot, None, 0, false).unwrap(), &paper).unwrap();
+            assert_eq!(cfg.task.failed_start_replay, 0.0, "{robot}");
+            assert_eq!(cfg.task.success_bonus, 0.0, "{robot}");
+            assert!(!cfg.task.assist.is_on(), "{robot}");
+        }
+    }
+}
