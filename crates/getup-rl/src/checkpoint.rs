@@ -127,10 +127,12 @@ pub fn read_meta(dir: &Path) -> Result<PolicyMeta, CheckpointError> {
     serde_json::from_str(&text).map_err(|e| corrupt(&path, e))
 }
 
-/// A loaded policy: the actor and the observation normaliser it was trained with.
+/// A loaded policy for inference: the deployed actor alone (no critics, optimisers or
+/// replay) and the observation normaliser it was trained with.
 pub struct Policy {
     pub meta: PolicyMeta,
-    sac: Sac,
+    actor: crate::nets::Actor,
+    sampler: crate::sac::ActorSampler,
 }
 
 impl Policy {
@@ -155,21 +157,35 @@ impl Policy {
                 "normaliser size differs from obs_dim",
             ));
         }
-        let mut sac = Sac::new(meta.sac.clone(), meta.obs_dim, meta.act_dim, 0);
-        sac.actor = load_module(sac.actor, &dir.join(ACTOR_FILE))?;
-        Ok(Policy { meta, sac })
+        meta.sac
+            .check()
+            .map_err(|e| corrupt(&dir.join(META_FILE), format!("sac: {e}")))?;
+        let device = burn::prelude::Device::flex();
+        let actor = crate::nets::Actor::new(meta.obs_dim, meta.act_dim, &meta.sac.hidden, &device);
+        let actor = load_module(actor, &dir.join(ACTOR_FILE))?;
+        let sampler = crate::sac::ActorSampler::standalone(
+            actor.clone(),
+            &meta.sac,
+            meta.obs_dim,
+            meta.act_dim,
+        );
+        Ok(Policy {
+            meta,
+            actor,
+            sampler,
+        })
     }
 
     /// The deterministic action's network, layer by layer (see [`crate::nets::Actor::mean_layers`]).
     pub fn mean_layers(&self) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
-        self.sac.actor.mean_layers()
+        self.actor.mean_layers()
     }
 
     /// Deterministic action (tanh of the mean) for one raw observation.
     pub fn act(&mut self, obs: &[f32]) -> Vec<f32> {
         let mut x = obs.to_vec();
         self.meta.normalizer.apply(&mut x);
-        self.sac.act(&x, 1, true)
+        self.sampler.act(&x, 1, true)
     }
 }
 

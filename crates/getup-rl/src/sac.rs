@@ -291,6 +291,23 @@ pub struct ActorSampler {
 }
 
 impl ActorSampler {
+    /// An actor on its own (no learner): a loaded policy's (see [`crate::Policy`]).
+    pub(crate) fn standalone(
+        actor: Actor,
+        cfg: &SacConfig,
+        obs_dim: usize,
+        act_dim: usize,
+    ) -> Self {
+        ActorSampler {
+            actor,
+            device: Device::flex(),
+            log_std: (cfg.log_std_min, cfg.log_std_max),
+            obs_dim,
+            act_dim,
+            rng: ChaCha8Rng::seed_from_u64(0),
+        }
+    }
+
     /// The same frozen actor with its own noise stream (one per environment, so that each
     /// environment's actions do not depend on the order the environments ran in).
     pub fn reseeded(&self, seed: u64) -> ActorSampler {
