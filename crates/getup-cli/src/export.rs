@@ -126,7 +126,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             target_at_minus_one: env.action_to_target(i, -1.0),
             target_at_zero: env.action_to_target(i, 0.0),
             target_at_plus_one: env.action_to_target(i, 1.0),
-            center_slope: task.action_center_slope,
+            center_slope: None,
         })
         .collect::<Vec<_>>();
     let l = env.layout();

@@ -1,5 +1,8 @@
 //! The environment interface the learner drives. It names no simulator.
 
+pub mod retired;
+pub use retired::Retired;
+
 /// What one environment step reports besides the next observation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Step {

@@ -7,6 +7,7 @@ use crate::replay::Batch;
 use burn::module::{Module, ModuleMapper, Param};
 use burn::prelude::*;
 use burn::tensor::TensorData;
+use getup_env::Retired;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -55,21 +56,15 @@ pub struct SacConfig {
     /// online actor stood up from 15/60 random falls at the end, the average from 58/60
     /// (README, "Averaged policy").
     pub policy_average: f64,
-    /// Beyond the paper: start from the policy N(action centre, exp(initial_log_std)^2) before
-    /// the tanh: the mean outputs' weights and biases zeroed, the log-std outputs' biases set
-    /// (their weights stay small). None: the random initialisation, whose log-std is about the
-    /// middle of the bounds, -1.5 (std 0.22), which throws a standing humanoid over (README,
-    /// "The other robots"), and whose means are not zero.
-    pub initial_log_std: Option<f64>,
-    /// Beyond the paper: the actor and the temperature stay as they are for this many first
-    /// updates while the critics learn, so that the actor's first steps follow a critic that has
-    /// seen the starting policy (with an untrained critic they move the means at random). 0: off.
-    pub actor_delay_updates: u64,
-    /// Beyond the paper: the actor's own learning rate (Table II has one for all), to let the
-    /// critics learn ahead of the actor, as TD3's delayed policy updates do. On Sigmaban a tenth
-    /// of the rate still moved the standing action off by 0.1 in one episode (README, "The other
-    /// robots"). None: `learning_rate`.
-    pub actor_learning_rate: Option<f64>,
+    /// Removed: a starting policy N(action centre, exp(initial_log_std)^2), a delay of the actor's
+    /// first updates, an actor learning rate of its own (Sigmaban runs, docs/humanoids.md, last in
+    /// commit 7c98e46). Read from older files; refused there unless inert.
+    #[serde(skip_serializing)]
+    pub initial_log_std: Retired,
+    #[serde(skip_serializing)]
+    pub actor_delay_updates: Retired,
+    #[serde(skip_serializing)]
+    pub actor_learning_rate: Retired,
 }
 
 impl SacConfig {
@@ -81,17 +76,12 @@ impl SacConfig {
         if !(lo < hi) {
             return Err(format!("log_std_min {lo} must be below log_std_max {hi}"));
         }
-        if let Some(v) = self.initial_log_std
-            && !(lo < v && v < hi)
-        {
-            return Err(format!(
-                "initial_log_std {v} must lie inside the log-std bounds ({lo}, {hi})"
-            ));
-        }
-        if let Some(lr) = self.actor_learning_rate
-            && !(lr > 0.0)
-        {
-            return Err(format!("actor_learning_rate {lr} must be > 0"));
+        for (name, retired) in [
+            ("initial_log_std", self.initial_log_std),
+            ("actor_delay_updates", self.actor_delay_updates),
+            ("actor_learning_rate", self.actor_learning_rate),
+        ] {
+            retired.check(name, "docs/humanoids.md, commit 7c98e46")?;
         }
         Ok(())
     }
@@ -116,19 +106,14 @@ impl Default for SacConfig {
             log_std_max: 2.0,
             reward_scale: 0.1,
             policy_average: 0.0005,
-            initial_log_std: None,
-            actor_delay_updates: 0,
-            actor_learning_rate: None,
+            initial_log_std: Retired::Inert,
+            actor_delay_updates: Retired::Inert,
+            actor_learning_rate: Retired::Inert,
         }
     }
 }
 
 impl SacConfig {
-    /// The learning rate of the actor's Adam steps.
-    pub fn actor_lr(&self) -> f64 {
-        self.actor_learning_rate.unwrap_or(self.learning_rate)
-    }
-
     /// The paper authors' earlier set-up: no entropy bonus, log-std bounded to [ln 0.2, ln 0.5].
     pub fn authors_fixed_entropy() -> SacConfig {
         SacConfig {
@@ -391,25 +376,6 @@ impl Sac {
             Actor::new(obs_dim, act_dim, &cfg.hidden, &device),
             &mut init_rng,
         );
-        let actor = match cfg.initial_log_std {
-            Some(log_std) => {
-                let (lo, hi) = (cfg.log_std_min, cfg.log_std_max);
-                // Inverse of `bound_log_std`.
-                let raw = (2.0 * (log_std - lo) / (hi - lo) - 1.0).atanh() as f32;
-                let layout = MlpLayout::new(obs_dim, &cfg.hidden, 2 * act_dim);
-                let &(i, o, at) = layout.layers().last().expect("an output layer");
-                let mut params = flatten(&actor);
-                let (weights, biases) = params[at..at + i * o + o].split_at_mut(i * o);
-                // Row-major inputs x outputs: output k's weights are column k.
-                for row in weights.chunks_exact_mut(o) {
-                    row[..act_dim].fill(0.0);
-                }
-                biases[..act_dim].fill(0.0);
-                biases[act_dim..].fill(raw);
-                unflatten(actor, &params)
-            }
-            None => actor,
-        };
         let critic = init_uniform(
             Critic::new(obs_dim, act_dim, &cfg.hidden, &device),
             &mut init_rng,
@@ -685,18 +651,6 @@ impl Sac {
         self.critic = self
             .critic_opt
             .step(self.cfg.learning_rate, self.critic.clone(), &mut grads);
-        if !self.actor_learns() {
-            let mean_logp = next_logp.mean().into_scalar::<f32>() as f64;
-            self.finish_update(mean_logp, Followed::NotYet);
-            self.target = unflatten(self.target.clone(), &self.target_params);
-            return UpdateStats {
-                critic_loss: critic_loss_value,
-                alpha,
-                entropy: -mean_logp,
-                q_mean,
-                ..UpdateStats::default()
-            };
-        }
 
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         let (mean, raw) = self.actor.forward(obs.clone());
@@ -715,7 +669,7 @@ impl Sac {
         let mut grads = actor_loss.backward();
         self.actor = self
             .actor_opt
-            .step(self.cfg.actor_lr(), self.actor.clone(), &mut grads);
+            .step(self.cfg.learning_rate, self.actor.clone(), &mut grads);
         let mean_logp = logp.mean().into_scalar::<f32>() as f64;
         self.finish_update(mean_logp, Followed::NotYet);
         self.target = unflatten(self.target.clone(), &self.target_params);
@@ -796,11 +750,6 @@ fn forward_twins(
 }
 
 impl Sac {
-    /// False during the first [`SacConfig::actor_delay_updates`] updates.
-    fn actor_learns(&self) -> bool {
-        self.updates >= self.cfg.actor_delay_updates
-    }
-
     /// Temperature, target critics, the averaged actor and the counter: the end of an update.
     /// The target critics and the averaged actor follow the new parameters here unless the
     /// optimiser steps did so already.
@@ -816,9 +765,7 @@ impl Sac {
             }
         }
         // Temperature: minimise -log_alpha (log pi + target entropy); gradient is -(mean log pi + H).
-        if let (Entropy::Auto { target_per_dim, .. }, true) =
-            (&self.cfg.entropy, self.actor_learns())
-        {
+        if let Entropy::Auto { target_per_dim, .. } = &self.cfg.entropy {
             let target_entropy = target_per_dim * self.act_dim as f64;
             let grad = -(mean_logp + target_entropy);
             self.log_alpha -= self.alpha_opt.step(self.cfg.learning_rate, grad);
@@ -916,17 +863,6 @@ impl Sac {
         let target = Some((&mut self.target_params[..], self.cfg.tau));
         self.critic_opt
             .step_flat(self.cfg.learning_rate, &w.critic_grads, target);
-        if self.updates < self.cfg.actor_delay_updates {
-            let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
-            self.finish_update(mean_logp, Followed::InTheStep);
-            return UpdateStats {
-                critic_loss,
-                alpha: alpha as f64,
-                entropy: -mean_logp,
-                q_mean,
-                ..UpdateStats::default()
-            };
-        }
 
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         Self::noise_into(&mut self.rng, &mut w.eps, n * a);
@@ -1002,7 +938,7 @@ impl Sac {
         let averaged =
             (average > 0.0 && !self.averaged.is_empty()).then(|| (&mut self.averaged[..], average));
         self.actor_opt
-            .step_flat(self.cfg.actor_lr(), &w.actor_grads, averaged);
+            .step_flat(self.cfg.learning_rate, &w.actor_grads, averaged);
         let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
         self.finish_update(mean_logp, Followed::InTheStep);
         UpdateStats {

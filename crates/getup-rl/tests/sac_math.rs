@@ -332,144 +332,26 @@ fn hand_written_update_matches_autodiff() {
 }
 
 #[test]
-fn initial_log_std_sets_the_starting_exploration() {
-    let log_std_of = |initial: Option<f64>| {
-        let cfg = SacConfig {
-            initial_log_std: initial,
-            ..SacConfig::default()
-        };
-        let (lo, hi) = (cfg.log_std_min, cfg.log_std_max);
-        let sac = Sac::new(cfg, 45, 12, 0);
-        let obs: Vec<f32> = (0..32 * 45)
-            .map(|i| ((i * 7 % 13) as f32 / 6.5) - 1.0)
-            .collect();
-        let (mean, raw) = sac.actor().valid().forward(t(&obs, 32, 45));
-        let v = vals(getup_rl::sac::bound_log_std(raw, lo, hi));
-        let largest_mean = vals(mean).iter().fold(0.0f32, |m, x| m.max(x.abs()));
-        (v.iter().sum::<f32>() / v.len() as f32, largest_mean)
-    };
-    // Default: the middle of [-5, 2], means of a random network.
-    let (log_std, mean) = log_std_of(None);
+fn removed_settings_read_from_older_files_only_where_they_did_nothing() {
+    // A policy header of a build that had them: all inert.
+    let old = r#"{"initial_log_std": null, "actor_delay_updates": 0, "actor_learning_rate": null}"#;
+    let cfg: SacConfig = serde_json::from_str(old).unwrap();
+    assert!(cfg.check().is_ok());
     assert!(
-        (log_std + 1.5).abs() < 0.3 && mean > 1e-3,
-        "{log_std} {mean}"
+        !serde_json::to_string(&cfg)
+            .unwrap()
+            .contains("initial_log_std")
     );
-    for want in [-3.5, 0.5] {
-        let (log_std, mean) = log_std_of(Some(want));
-        assert!((log_std as f64 - want).abs() < 0.3, "{log_std}");
-        assert_eq!(mean, 0.0, "starts at the action centre");
+    // A run that used one asks for something that no longer exists: refused by name.
+    for (key, value) in [
+        ("initial_log_std", "-4.0"),
+        ("actor_delay_updates", "40000"),
+        ("actor_learning_rate", "3e-5"),
+    ] {
+        let cfg: SacConfig = serde_json::from_str(&format!("{{\"{key}\": {value}}}")).unwrap();
+        let err = cfg.check().unwrap_err();
+        assert!(err.contains(key) && err.contains("removed"), "{err}");
     }
-}
-
-#[test]
-fn actor_delay_holds_actor_and_temperature_while_the_critics_learn() {
-    use getup_rl::fused::flatten;
-    let cfg = SacConfig {
-        hidden: vec![16, 16],
-        learning_rate: 3e-3,
-        actor_delay_updates: 3,
-        ..Default::default()
-    };
-    let (d, a, n) = (4, 2, 32);
-    let b = batch(n, d, a);
-    for autodiff in [false, true] {
-        let mut sac = Sac::new(cfg.clone(), d, a, 5);
-        let (actor0, critic0, alpha0) =
-            (flatten(&sac.actor()), flatten(&sac.critic()), sac.alpha());
-        let step = |sac: &mut Sac| {
-            if autodiff {
-                sac.update_autodiff(&b)
-            } else {
-                sac.update(&b)
-            }
-        };
-        for _ in 0..3 {
-            let stats = step(&mut sac);
-            assert!(stats.critic_loss > 0.0);
-        }
-        assert_eq!(
-            flatten(&sac.actor()),
-            actor0,
-            "autodiff {autodiff}: actor held"
-        );
-        assert_eq!(sac.alpha(), alpha0, "autodiff {autodiff}: temperature held");
-        assert_ne!(
-            flatten(&sac.critic()),
-            critic0,
-            "autodiff {autodiff}: critics learn"
-        );
-        step(&mut sac);
-        assert_ne!(
-            flatten(&sac.actor()),
-            actor0,
-            "autodiff {autodiff}: the actor moves after"
-        );
-        assert_ne!(
-            sac.alpha(),
-            alpha0,
-            "autodiff {autodiff}: so does the temperature"
-        );
-    }
-    // Both paths agree through the delay and after it.
-    let (mut fast, mut reference) = (Sac::new(cfg.clone(), d, a, 9), Sac::new(cfg, d, a, 9));
-    for _ in 0..5 {
-        fast.update(&b);
-        reference.update_autodiff(&b);
-    }
-    for (x, y) in flatten(&fast.actor())
-        .iter()
-        .zip(flatten(&reference.actor()))
-    {
-        assert!((x - y).abs() <= 1e-4 * y.abs().max(1.0), "{x} vs {y}");
-    }
-}
-
-#[test]
-fn actor_learning_rate_scales_the_actor_step_and_leaves_the_critics_alone() {
-    use getup_rl::fused::flatten;
-    let base = SacConfig {
-        hidden: vec![16, 16],
-        learning_rate: 3e-3,
-        ..Default::default()
-    };
-    let slow = SacConfig {
-        actor_learning_rate: Some(3e-4),
-        ..base.clone()
-    };
-    let (d, a, n) = (4, 2, 32);
-    let b = batch(n, d, a);
-    for autodiff in [false, true] {
-        let one_update = |cfg: &SacConfig| {
-            let mut sac = Sac::new(cfg.clone(), d, a, 5);
-            let before = flatten(&sac.actor());
-            if autodiff {
-                sac.update_autodiff(&b);
-            } else {
-                sac.update(&b);
-            }
-            let moved: Vec<f32> = flatten(&sac.actor())
-                .iter()
-                .zip(&before)
-                .map(|(x, y)| x - y)
-                .collect();
-            (moved, flatten(&sac.critic()))
-        };
-        let ((fast_moved, fast_critic), (slow_moved, slow_critic)) =
-            (one_update(&base), one_update(&slow));
-        assert_eq!(fast_critic, slow_critic, "autodiff {autodiff}");
-        let norm = |v: &[f32]| v.iter().map(|x| x * x).sum::<f32>().sqrt();
-        let ratio = norm(&slow_moved) / norm(&fast_moved);
-        // AdamW's step is linear in the learning rate.
-        assert!(
-            (ratio - 0.1).abs() < 1e-3,
-            "autodiff {autodiff}: ratio {ratio}"
-        );
-    }
-    let bad = SacConfig {
-        actor_learning_rate: Some(0.0),
-        ..base
-    };
-    assert!(bad.check().unwrap_err().contains("actor_learning_rate"));
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 use crate::assist::Assist;
 use crate::randomize::Randomize;
+use getup_env::Retired;
 use getup_sim::MotorModel;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
@@ -36,13 +37,11 @@ pub struct TaskConfig {
     /// range, before settling. 0 (the paper; training's default): the exact posture, the same
     /// start whatever the seed. The test rollout never jitters.
     pub ksi_joint_jitter: f64,
-    /// Beyond the paper: the share of key-posture starts drawn on an edge of the contact
-    /// transitional graph instead of at a posture: base roll/pitch and joints at a uniform point
-    /// between the drawn posture and one of its `transitions` (within KSI-A / KSI-B's set), then
-    /// settled like a posture (named `from~to`). A policy that stands from the edge's top
-    /// meets starts ever nearer its bottom: a reverse curriculum along the graph, for edges that
-    /// training does not cross (Sigmaban's kneeling -> squatting). 0 (the paper): off.
-    pub ksi_edge_blend: f64,
+    /// Removed: key-posture starts drawn on an edge of the graph (Sigmaban's edge-blend runs,
+    /// docs/humanoids.md; `getup-task`'s `edge_probe` example still measures edges). Read from
+    /// older files; refused there unless 0.
+    #[serde(skip_serializing)]
+    pub ksi_edge_blend: Retired,
     /// Beyond the paper: the share of training resets that restart from a start the policy
     /// failed from earlier (a failed-start replay). After an episode started by `reset` ends
     /// without success, its start (the simulation state, the PD targets) joins a per-environment
@@ -64,11 +63,10 @@ pub struct TaskConfig {
     /// every range (for A1 the middle of the thigh range points the legs backwards).
     /// None (in a TOML file: `""`): the middle of each range, as in the paper.
     pub action_center_posture: Option<String>,
-    /// If set, the map is cubic on each side of the centre with this slope there (rad per action
-    /// unit), still reaching both ends of the range: exploration noise around the centre posture
-    /// moves the joints by this much instead of by the whole half-range (see `JointActionMap`).
-    /// None: linear on each side.
-    pub action_center_slope: Option<f64>,
+    /// Removed: a cubic action map around the centre posture (Sigmaban and Valkyrie runs,
+    /// docs/humanoids.md). Read from older files; refused there unless unset.
+    #[serde(skip_serializing)]
+    pub action_center_slope: Retired,
     /// Beyond the paper: reward added on every policy step that meets the success test of IV.E
     /// (a term `success_bonus` beside Table IV's). Table IV's RBF terms pay a crouch most of what
     /// they pay a stand (Sigmaban: 0.85 per step squatting vs 0.99 standing); this widens the gap.
@@ -119,14 +117,14 @@ impl Default for TaskConfig {
             ksi_drop_height: 0.005,
             ksi_settle_seconds: 0.5,
             ksi_joint_jitter: 0.0,
-            ksi_edge_blend: 0.0,
+            ksi_edge_blend: Retired::Inert,
             failed_start_replay: 0.0,
             failed_start_pool: 32,
             failed_start_tries: 3,
             rsi_settle_seconds: 0.0,
             rsi_max_tries: 1000,
             action_center_posture: Some("standing".into()),
-            action_center_slope: None,
+            action_center_slope: Retired::Inert,
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,
             balance_reflex: true,
@@ -171,11 +169,10 @@ impl TaskConfig {
                 return Err(format!("{name} ({hz}) must lie in (0, pd_hz/2)"));
             }
         }
-        if let Some(slope) = self.action_center_slope
-            && !(slope > 0.0)
-        {
-            return Err(format!("action_center_slope ({slope}) must be > 0"));
-        }
+        self.action_center_slope
+            .check("action_center_slope", "docs/humanoids.md, commit 7c98e46")?;
+        self.ksi_edge_blend
+            .check("ksi_edge_blend", "docs/humanoids.md, commit 7c98e46")?;
         if !(self.success_bonus >= 0.0) {
             return Err(format!(
                 "success_bonus ({}) must be >= 0",
@@ -186,12 +183,6 @@ impl TaskConfig {
             return Err(format!(
                 "ksi_joint_jitter ({}) must be >= 0 (rad)",
                 self.ksi_joint_jitter
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.ksi_edge_blend) {
-            return Err(format!(
-                "ksi_edge_blend ({}) must lie in [0, 1] (a share of key-posture starts)",
-                self.ksi_edge_blend
             ));
         }
         if !(0.0..=1.0).contains(&self.failed_start_replay) {

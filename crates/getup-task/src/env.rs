@@ -221,7 +221,7 @@ impl FallRecovery {
                 lo: j.action_range[0],
                 center,
                 hi: j.action_range[1],
-                center_slope: cfg.action_center_slope,
+                center_slope: None,
             })
             .collect();
         let standing_joints = robot
@@ -904,30 +904,7 @@ impl Env for FallRecovery {
                     .map(|p| self.posture_index(&p.name).expect("a posture of the spec"))
                     .collect();
                 let i = candidates[rng.random_range(0..candidates.len())];
-                // No draw without the blend, so seeded runs stay as they were.
-                let blend = self.cfg.ksi_edge_blend;
-                let edge = if blend > 0.0 && rng.random_bool(blend) {
-                    let spec = &self.world.robot.spec;
-                    let ends: Vec<usize> = spec.postures[i]
-                        .transitions
-                        .iter()
-                        .filter_map(|t| self.posture_index(t).ok())
-                        // An ablation's edges stay inside its set; one posture's go anywhere.
-                        .filter(|j| {
-                            matches!(self.init, InitMode::Posture(_)) || candidates.contains(j)
-                        })
-                        .collect();
-                    (!ends.is_empty()).then(|| {
-                        let j = ends[rng.random_range(0..ends.len())];
-                        (j, rng.random_range(0.0..1.0))
-                    })
-                } else {
-                    None
-                };
-                match edge {
-                    Some((j, t)) => self.place_on_edge(i, j, t, &mut rng),
-                    None => self.place_posture(i, Some(&mut rng)),
-                }
+                self.place_posture(i, Some(&mut rng))
             };
             if ok {
                 placed = true;

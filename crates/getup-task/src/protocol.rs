@@ -82,9 +82,8 @@ impl TrainedTask {
 pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     let mut task = policy_task.clone();
     // Evaluation starts are its own seeded falls and the postures asked for, never the
-    // training's kept failures or points between postures.
+    // training's kept failures.
     task.failed_start_replay = 0.0;
-    task.ksi_edge_blend = 0.0;
     task.randomize = Default::default();
     if *init == InitMode::Rsi {
         task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
@@ -127,14 +126,12 @@ mod tests {
     fn evaluation_drops_training_machinery_and_settles_or_jitters_starts() {
         let trained = TaskConfig {
             failed_start_replay: 0.25,
-            ksi_edge_blend: 0.5,
             ..TaskConfig::default()
         };
         let rsi = eval_task(&trained, &InitMode::Rsi);
-        assert_eq!((rsi.failed_start_replay, rsi.ksi_edge_blend), (0.0, 0.0));
+        assert_eq!(rsi.failed_start_replay, 0.0);
         assert_eq!(rsi.rsi_settle_seconds, FALLEN_SETTLE_SECONDS);
         let posture = eval_task(&trained, &InitMode::Posture("kneeling".into()));
-        assert_eq!(posture.ksi_edge_blend, 0.0);
         assert_eq!(posture.ksi_joint_jitter, POSTURE_JITTER);
     }
 }

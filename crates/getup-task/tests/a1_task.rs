@@ -589,42 +589,6 @@ fn action_map_spans_each_range_and_centres_on_standing() {
 }
 
 #[test]
-fn action_center_slope_keeps_the_range_and_sets_the_slope_at_standing() {
-    let slope = 0.5;
-    let cfg = TaskConfig {
-        action_center_slope: Some(slope),
-        ..TaskConfig::default()
-    };
-    let e = FallRecovery::new(a1(), cfg, InitMode::Ksi).unwrap();
-    let standing = &e.robot().spec.posture("standing").unwrap().joints;
-    for (k, j) in e.robot().joints.iter().enumerate() {
-        let [lo, hi] = j.action_range;
-        let c = e.action_to_target(k, 0.0);
-        assert!((c - standing[k]).abs() < 1e-2 * (hi - lo));
-        assert!((e.action_to_target(k, 1.0) - hi).abs() < 1e-12);
-        assert!((e.action_to_target(k, -1.0) - lo).abs() < 1e-12);
-        let h = 1e-6;
-        let measured = (e.action_to_target(k, h) - e.action_to_target(k, -h)) / (2.0 * h);
-        assert!(
-            (measured - slope).abs() < 1e-3,
-            "joint {k}: slope {measured}"
-        );
-        let q = e.action_to_target(k, 0.4);
-        assert!((e.target_to_action(k, q) - 0.4).abs() < 1e-9);
-    }
-    let bad = TaskConfig {
-        action_center_slope: Some(-1.0),
-        ..TaskConfig::default()
-    };
-    assert!(
-        FallRecovery::new(a1(), bad, InitMode::Ksi)
-            .err()
-            .unwrap()
-            .contains("action_center_slope")
-    );
-}
-
-#[test]
 fn a_scheduled_push_gives_its_impulse_only_in_its_window() {
     use getup_task::Push;
     let mut e = env(InitMode::Posture("standing".into()));
@@ -662,52 +626,11 @@ fn a_scheduled_push_gives_its_impulse_only_in_its_window() {
 }
 
 #[test]
-fn edge_blend_starts_lie_on_edges_of_the_graph_between_their_two_postures() {
-    let task = |blend: f64| TaskConfig {
-        ksi_edge_blend: blend,
-        ..TaskConfig::default()
-    };
+fn a_start_on_an_edge_of_the_graph_lies_between_its_two_postures() {
     let robot = a1();
     let spec = &robot.spec;
-    let mut e = FallRecovery::new(robot.clone(), task(1.0), InitMode::Ksi).unwrap();
+    let mut e = FallRecovery::new(robot.clone(), TaskConfig::default(), InitMode::Ksi).unwrap();
     let mut obs = vec![0.0f32; e.obs_dim()];
-    let (mut edges, mut moved) = (std::collections::BTreeSet::new(), 0);
-    for seed in 0..12 {
-        e.reset(seed, &mut obs);
-        let name = e.start_posture().unwrap().to_string();
-        let (from, to) = name.split_once('~').expect("an edge start");
-        let (a, b) = (spec.posture(from).unwrap(), spec.posture(to).unwrap());
-        assert!(a.transitions.iter().any(|t| t == to), "{name}");
-        // The PD targets are one point of the segment between the two postures' joints.
-        let t = e
-            .pd_targets()
-            .iter()
-            .zip(a.joints.iter().zip(&b.joints))
-            .filter(|(_, (x, y))| (*y - *x).abs() > 0.1)
-            .map(|(q, (x, y))| (q - x) / (y - x))
-            .collect::<Vec<f64>>();
-        for (q, (x, y)) in e.pd_targets().iter().zip(a.joints.iter().zip(&b.joints)) {
-            assert!(*q >= x.min(*y) - 1e-9 && *q <= x.max(*y) + 1e-9, "{name}");
-        }
-        // (Some edges turn the base only, with joints alike at both ends.)
-        if !t.is_empty() {
-            assert!(t.iter().all(|s| (s - t[0]).abs() < 1e-9), "{name}: {t:?}");
-            assert!(t[0] > 0.0 && t[0] < 1.0, "{name}: {t:?}");
-            moved += 1;
-        }
-        edges.insert(name);
-    }
-    assert!(edges.len() > 3 && moved > 3, "{edges:?}");
-    // KSI-B leaves standing out: no edge leads there either.
-    let mut b = FallRecovery::new(robot.clone(), task(1.0), InitMode::KsiB).unwrap();
-    for seed in 0..12 {
-        b.reset(seed, &mut obs);
-        let name = b.start_posture().unwrap();
-        assert!(
-            !name.contains("standing") && !name.contains("sitting"),
-            "{name}"
-        );
-    }
     // A chosen point of an edge: its ends are the postures, halfway is the mean of the two.
     let (a, b) = (
         spec.posture("prone").unwrap(),
@@ -729,9 +652,7 @@ fn edge_blend_starts_lie_on_edges_of_the_graph_between_their_two_postures() {
         e.reset_on_edge("prone", "standing", 1.5, 0, &mut obs)
             .is_err()
     );
-    // Off: every start is a posture itself, the same as before the blend existed.
-    let mut off = FallRecovery::new(robot.clone(), task(0.0), InitMode::Ksi).unwrap();
-    off.reset(3, &mut obs);
-    assert!(spec.posture(off.start_posture().unwrap()).is_some());
-    assert!(task(1.5).check().is_err());
+    // Key-posture starts are the postures themselves.
+    e.reset(3, &mut obs);
+    assert!(spec.posture(e.start_posture().unwrap()).is_some());
 }
