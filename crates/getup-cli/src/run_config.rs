@@ -42,6 +42,16 @@ pub struct TrainConfig {
     pub sac: SacConfig,
 }
 
+impl TrainConfig {
+    /// The learner's settings with the run's seed (the one seed of a run).
+    pub fn learner_config(&self) -> LearnerConfig {
+        LearnerConfig {
+            seed: self.seed,
+            ..self.learner.clone()
+        }
+    }
+}
+
 pub fn task_header(cfg: &TrainConfig) -> serde_json::Value {
     getup_task::protocol::TrainedTask::new(&cfg.robot, &cfg.init, &cfg.task).to_header()
 }

@@ -114,7 +114,6 @@ pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> 
         Some(path) => config_over(defaults, path)?,
         None => defaults,
     };
-    cfg.learner.seed = cfg.seed;
     if let Some(n) = args.num_envs {
         cfg.learner.num_envs = n;
     }

@@ -152,7 +152,7 @@ pub fn train(
         .map(|_| FallRecovery::new(robot.clone(), cfg.task.clone(), cfg.init.clone()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(anyhow::Error::msg)?;
-    let mut learner = Learner::new(cfg.learner.clone(), cfg.sac.clone(), envs);
+    let mut learner = Learner::new(cfg.learner_config(), cfg.sac.clone(), envs);
     let header = task_header(&cfg);
 
     let mut rows = Vec::new();

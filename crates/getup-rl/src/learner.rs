@@ -27,6 +27,10 @@ pub struct LearnerConfig {
     pub uniform_warmup: bool,
     /// Gradient updates per collected transition (update-to-data ratio).
     pub updates_per_step: f64,
+    /// Seeds the networks, the environments' starts and the replay's draws. A run's settings
+    /// file has one seed, the run's (`getup train` sets this from it), so this one is not
+    /// written (older files that hold it still read).
+    #[serde(skip_serializing)]
     pub seed: u64,
     /// Batch steps of all environments per collection round.
     pub round_steps: usize,
