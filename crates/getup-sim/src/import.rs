@@ -505,14 +505,16 @@ pub fn import_urdf(urdf: &Path, options: &ImportOptions) -> Result<Imported> {
     let _ = writeln!(
         t,
         "\n# Table IV terms; widths c = -2 / x^2 with x this robot's own scale (docs/robots.md):\n\
-         # the standing height, the mean torque limit, the mean velocity limit.\n\
+         # the standing height, the mean torque limit, the mean velocity limit. Weights: Table V's\n\
+         # quadruped column (robots/table-v.toml; a humanoid takes \"humanoid\" and its four terms).\n\
          [reward]\n\
-         base_pose = {{ weight = 0.3125, width = -1.02 }}\n\
-         base_height = {{ weight = 0.3125, width = {} }}\n\
-         base_velocity = {{ weight = 0.1875, width = -2.0 }}\n\
-         joint_torque = {{ weight = 0.0625, width = {} }}\n\
-         joint_velocity = {{ weight = 0.0625, width = {} }}\n\
-         body_contact = {{ weight = 0.0625 }}\n",
+         weights = \"quadruped\"\n\
+         base_pose = {{ width = -1.02 }}\n\
+         base_height = {{ width = {} }}\n\
+         base_velocity = {{ width = -2.0 }}\n\
+         joint_torque = {{ width = {} }}\n\
+         joint_velocity = {{ width = {} }}\n\
+         body_contact = {{}}\n",
         num(round_to(height_width, 3)),
         num(round_to(-2.0 / (torque * torque), 3)),
         num(round_to(-2.0 / (speed * speed), 3)),
