@@ -257,6 +257,7 @@ pub fn train(
         validation,
         rows,
         stop_when,
+        assist: None,
         bar,
         bar_visible,
     };

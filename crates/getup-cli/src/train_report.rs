@@ -27,6 +27,8 @@ pub struct FallRecoveryRun<'a> {
     /// The curve so far (the whole run's, across resumes).
     pub rows: Vec<CurveRow>,
     pub stop_when: StopWhen,
+    /// The assist's level for the episode in progress (None: no assist).
+    pub assist: Option<f64>,
     pub bar: ProgressBar,
     /// The bar draws only on a terminal: a run's log (nohup, CI) gets a line per episode.
     pub bar_visible: bool,
@@ -36,7 +38,8 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
     type Score = Score;
 
     fn before_episode(&mut self, learner: &mut Learner<FallRecovery>, _episode: usize) {
-        if let Some(level) = self.assist_level() {
+        self.assist = self.assist_level();
+        if let Some(level) = self.assist {
             for e in learner.envs_mut().envs_mut() {
                 e.set_assist_level(level);
             }
@@ -87,9 +90,7 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
         Ok(Verdict { score, stop })
     }
 
-    fn save_policy(&self, learner: &Learner<FallRecovery>, dir: &Path) -> Result<(), String> {
-        let meta = learner.policy_meta(crate::run_config::task_header(self.cfg));
-        getup_rl::checkpoint::save_policy(dir, &learner.sac, &meta).map_err(|e| e.to_string())?;
+    fn add_to_policy(&self, dir: &Path) -> Result<(), String> {
         // The robot goes with every policy (see `policy_robot`).
         crate::policy_robot::copy_robot(&self.robot.spec_path, dir).map_err(|e| format!("{e:#}"))
     }
@@ -149,7 +150,7 @@ impl FallRecoveryRun<'_> {
             confirmed_success: m.confirmed,
             falls_on_all_feet: m.falls_on_all_feet,
             unstable_episodes: Some(stats.unstable),
-            assist: self.assist_level(),
+            assist: self.assist,
             kept_failed_starts: (self.cfg.task.failed_start_replay > 0.0).then(|| {
                 let envs = learner.envs().envs();
                 envs.iter().map(FallRecovery::failed_starts_kept).sum()

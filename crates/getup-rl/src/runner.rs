@@ -2,7 +2,7 @@
 //! episode's policy, `policy/` and `best/` folders, and resumable checkpoints on a cadence.
 //! What a run measures and writes of its curve is the task's: the [`RunHooks`] it implements.
 
-use crate::checkpoint::write_atomically;
+use crate::checkpoint::{save_policy, write_atomically};
 use crate::env::Env;
 use crate::learner::{CollectStats, Learner};
 use std::path::{Path, PathBuf};
@@ -77,8 +77,11 @@ pub trait RunHooks<E: Env> {
         trained: Trained,
         best: Option<Self::Score>,
     ) -> Result<Verdict<Self::Score>, String>;
-    /// Writes the learner's policy into the folder `dir`, which exists and is empty.
-    fn save_policy(&self, learner: &Learner<E>, dir: &Path) -> Result<(), String>;
+    /// Adds the task's own files to a policy folder `dir` the runner has just written (the
+    /// learner's actor and the run's header); nothing by default.
+    fn add_to_policy(&self, _dir: &Path) -> Result<(), String> {
+        Ok(())
+    }
     /// The task's own state to keep in each checkpoint beside the run's counters.
     fn checkpoint_state(&self, _learner: &Learner<E>) -> serde_json::Value {
         serde_json::Value::Null
@@ -175,9 +178,11 @@ pub fn run<E: Env, H: RunHooks<E>>(
             seconds_left: seconds_left.max(0.0),
         };
         let verdict = hooks.after_episode(learner, trained, best)?;
+        let meta = learner.policy_meta(plan.header.clone());
         let save = |d: &Path| {
+            save_policy(d, &learner.sac, &meta)?;
             hooks
-                .save_policy(learner, d)
+                .add_to_policy(d)
                 .map_err(|message| crate::CheckpointError::Io {
                     path: d.to_path_buf(),
                     message,
@@ -236,7 +241,7 @@ mod tests {
                 stop: trained.episode == self.stop_at,
             })
         }
-        fn save_policy(&self, _learner: &Learner<PointMass>, dir: &Path) -> Result<(), String> {
+        fn add_to_policy(&self, dir: &Path) -> Result<(), String> {
             let n = self.seen.last().copied().unwrap_or(0);
             std::fs::write(dir.join("episode"), n.to_string()).map_err(|e| e.to_string())
         }
