@@ -5,7 +5,7 @@
 use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
 use crate::plot::{feasibility_chart, phase_chart, timeline};
 use anyhow::{Context, Result};
-use getup_rl::{Env, Policy};
+use getup_rl::{Env, Policy, run_episode};
 use getup_task::analysis::{
     FeasibilityRow, Phases, RunPeaks, detect_phases, feasibility, feasibility_markdown,
     orientation_error,
@@ -222,7 +222,6 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
 fn record(env: &mut FallRecovery, policy: &mut Policy, seed: u64, bodies: &[usize]) -> Recording {
     let mut obs = vec![0.0f32; env.obs_dim()];
     env.reset(seed, &mut obs);
-    let dof = env.act_dim();
     let dt = 1.0 / env.config().policy_hz;
     let mut r = Recording {
         start: env.start_posture().unwrap_or("random fall").to_string(),
@@ -230,33 +229,34 @@ fn record(env: &mut FallRecovery, policy: &mut Policy, seed: u64, bodies: &[usiz
         orientation_error: Vec::new(),
         base_height: Vec::new(),
         contacts: Vec::new(),
-        peaks: RunPeaks::new(dof),
+        peaks: RunPeaks::new(env.act_dim()),
         success: false,
         on_all_feet: false,
         unstable: false,
     };
-    let mut velocity = vec![0.0; dof];
-    for k in 0.. {
-        let a = policy.act(&obs);
-        let peaks = &mut r.peaks;
-        let s = env.step_with(&a, &mut obs, |w| {
-            w.joint_velocities(&mut velocity);
-            peaks.record(w.joint_torques(), &velocity);
-        });
-        let w = env.world();
-        r.times.push((k + 1) as f64 * dt);
-        r.orientation_error
-            .push(orientation_error(w.gravity_in_base()));
-        r.base_height.push(w.base_position()[2]);
-        let c = w.ground_contacts();
-        r.contacts.push(bodies.iter().map(|&b| c[b]).collect());
-        if s.done() {
-            r.success = s.success && !s.unstable;
-            r.on_all_feet = r.success && env.stance_held();
-            r.unstable = s.unstable;
-            break;
-        }
-    }
+    // Torques and velocities peak between policy steps: the environment records them at the
+    // PD rate.
+    env.record_motor_peaks();
+    let episode = run_episode(
+        env,
+        &mut obs,
+        |o| policy.act(o),
+        |env, k, _| {
+            let w = env.world();
+            r.times.push(k as f64 * dt);
+            r.orientation_error
+                .push(orientation_error(w.gravity_in_base()));
+            r.base_height.push(w.base_position()[2]);
+            let c = w.ground_contacts();
+            r.contacts.push(bodies.iter().map(|&b| c[b]).collect());
+            true
+        },
+    );
+    r.peaks = env.take_motor_peaks().expect("recording");
+    let s = episode.last;
+    r.success = s.success && !s.unstable;
+    r.on_all_feet = r.success && env.stance_held();
+    r.unstable = s.unstable;
     r
 }
 

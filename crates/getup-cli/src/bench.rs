@@ -167,16 +167,17 @@ fn bench_learner(obs: usize, act: usize, batch: usize) -> Sac {
     Sac::new(cfg, obs, act, 0)
 }
 
+/// One deterministic action of the deployed actor (the kernels' forward pass, batch 1), in us.
 fn inference_latency_us(obs: usize, act: usize) -> f64 {
-    let mut sac = Sac::new(SacConfig::default(), obs, act, 0);
+    let mut actor = Sac::new(SacConfig::default(), obs, act, 0).deployed_sampler();
     let x = vec![0.1f32; obs];
     for _ in 0..100 {
-        sac.act(&x, 1, true);
+        actor.act(&x, 1, true);
     }
     let n = 2000;
     let start = Instant::now();
     for _ in 0..n {
-        sac.act(&x, 1, true);
+        actor.act(&x, 1, true);
     }
     start.elapsed().as_secs_f64() * 1e6 / n as f64
 }
@@ -248,18 +249,23 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     let hidden = SacConfig::default().hidden;
     for batch in [128, 256] {
         let b = Batch::random(batch, d, a, 2);
-        let (mut fast, mut reference) = (bench_learner(d, a, batch), bench_learner(d, a, batch));
+        let mut fast = bench_learner(d, a, batch);
+        #[cfg(feature = "burn-reference")]
+        let mut reference = bench_learner(d, a, batch);
         let gemms = floor::sac_update_gemms(d, a, &hidden, batch);
         // Median seconds of the update, the autodiff update and both floors, measured in turn in
         // slices of about 0.1 s (the host's speed wanders within seconds), so that the ratios
         // compare like with like.
         let slices = (seconds / 0.1).ceil().max(1.0) as usize;
         let slice = seconds / slices as f64;
-        let mut times = [vec![], vec![], vec![], vec![]];
+        let mut times: [Vec<f64>; 4] = [vec![], vec![], vec![], vec![]];
         for _ in 0..slices {
             times[0].push(floor::median_seconds(slice, || {
                 fast.update(&b);
             }));
+            // burn's autodiff update, the kernel's test oracle, when built in (`--features
+            // burn-reference`).
+            #[cfg(feature = "burn-reference")]
             times[1].push(floor::median_seconds(slice, || {
                 reference.update_autodiff(&b);
             }));
@@ -270,21 +276,28 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
             ));
             times[3].push(floor::time_gemms(floor::Kernel::Gemm, &gemms, slice / 2.0));
         }
-        let [update, autodiff, mm, gm] = times.map(floor::median);
-        let (rate, autodiff) = (1.0 / update, 1.0 / autodiff);
+        let autodiff = (!times[1].is_empty()).then(|| floor::median(std::mem::take(&mut times[1])));
+        let [update, _, mm, gm] = times.map(|t| if t.is_empty() { 0.0 } else { floor::median(t) });
+        let rate = 1.0 / update;
         let best = mm.min(gm);
+        let through_burn = match autodiff {
+            Some(t) => format!(
+                " (through burn's autodiff: {:.2} ms, {:.2}x)",
+                1000.0 * t,
+                t / best
+            ),
+            None => String::new(),
+        };
         println!(
             "SAC update ({d} obs, {a} act, {hidden:?}), batch {batch}: {rate:.1} updates/s ({:.2} ms each, median); \
              its {} products ({:.0} M multiply-adds) on one thread take {:.2} ms with matrixmultiply, \
-             {:.2} ms with gemm: the update is {:.2}x that floor (through burn's autodiff: {:.2} ms, {:.2}x)",
+             {:.2} ms with gemm: the update is {:.2}x that floor{through_burn}",
             1000.0 / rate,
             gemms.len(),
             floor::total_macs(&gemms) as f64 / 1e6,
             1000.0 * mm,
             1000.0 * gm,
             1.0 / (rate * best),
-            1000.0 / autodiff,
-            1.0 / (autodiff * best),
         );
     }
     println!(

@@ -5,7 +5,7 @@ use args::{Cli, Command};
 use clap::Parser;
 use getup_task::TaskConfig;
 
-// See the workspace Cargo.toml: burn's per-operation buffers page-fault under glibc's malloc.
+// See the workspace Cargo.toml: mimalloc, measured faster than glibc malloc here.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

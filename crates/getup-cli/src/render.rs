@@ -106,8 +106,10 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
         .as_ref()
         .map_or_else(TaskConfig::default, |i| i.task.clone());
     // A key posture is shown as it is, not jittered as evaluation runs are.
+    // The episode lasts the video's length.
     let task = TaskConfig {
         ksi_joint_jitter: trained.ksi_joint_jitter,
+        episode_seconds: args.seconds,
         ..crate::eval::eval_task(&trained, &args.init)
     };
     let mut env = FallRecovery::new(robot.clone(), task.clone(), args.init.clone())
@@ -133,7 +135,7 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
     let mut obs = vec![0.0f32; env.obs_dim()];
     env.reset(args.seed, &mut obs);
     let hold = env.hold_action();
-    let mut camera =
+    let camera =
         Camera::new(env.world(), args.width, args.height, 0.0).map_err(anyhow::Error::msg)?;
     // Frames are taken at policy steps, so the frame rate is the policy rate over a whole number.
     let every = (task.policy_hz / args.fps).round().max(1.0) as usize;
@@ -144,46 +146,35 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
             args.fps, task.policy_hz
         );
     }
-    let steps = (args.seconds * task.policy_hz).round() as usize;
-    let mut frames = Vec::new();
-    let mut success = false;
-    let mut phase = Phase::SelfRighting;
-    let success_height = robot.spec.base.success_height;
-    for k in 0..=steps {
-        phase = phase.next(
-            orientation_error(env.world().gravity_in_base()),
-            env.status().base_height,
-            task.success_max_tilt,
-            success_height,
-        );
-        if k % every == 0 {
-            let mut f = camera.render(env.world_mut()).map_err(anyhow::Error::msg)?;
-            mark_status(&mut f, success);
-            if !args.no_overlay {
-                let t = k as f64 / task.policy_hz;
-                let label = format!(
-                    "{t:4.1} s  {}{}",
-                    phase.name(),
-                    if success { "  standing" } else { "" }
-                );
-                overlay_text(&mut f, &label)?;
-            }
-            frames.push(f);
-        }
-        if k == steps {
-            break;
-        }
-        let a = match policy.as_mut() {
-            Some(p) => p.act(&obs),
-            None => hold.clone(),
-        };
-        let s = env.step(&a, &mut obs);
-        success = s.success;
+    let mut film = Film {
+        camera,
+        frames: Vec::new(),
+        phase: Phase::SelfRighting,
+        every,
+        policy_hz: task.policy_hz,
+        success_max_tilt: task.success_max_tilt,
+        success_height: robot.spec.base.success_height,
+        overlay: !args.no_overlay,
+    };
+    film.take(&mut env, 0, false)?;
+    let mut failure = None;
+    let act = |o: &[f32]| match policy.as_mut() {
+        Some(p) => p.act(o),
+        None => hold.clone(),
+    };
+    getup_rl::run_episode(&mut env, &mut obs, act, |env, k, s| {
         if s.unstable {
             eprintln!("simulation went unstable at step {k}; the video stops there");
-            break;
+            return false;
         }
+        film.take(env, k, s.success)
+            .map_err(|e| failure = Some(e))
+            .is_ok()
+    });
+    if let Some(e) = failure {
+        return Err(e);
     }
+    let frames = film.frames;
     if ext == "gif" {
         write_gif(&args.out, &frames, actual_fps)?;
     } else {
@@ -193,6 +184,50 @@ pub fn render(args: &RenderArgs) -> Result<usize> {
         write_strip(strip, &frames, args.strip_frames)?;
     }
     Ok(frames.len())
+}
+
+/// The video being taken: a frame every `every` policy steps, with the recovery phase and
+/// whether the robot stands.
+struct Film {
+    camera: Camera,
+    frames: Vec<Frame>,
+    phase: Phase,
+    every: usize,
+    policy_hz: f64,
+    success_max_tilt: f64,
+    success_height: f64,
+    overlay: bool,
+}
+
+impl Film {
+    /// After policy step `k` (0: the start): the phase follows every step, a frame is taken
+    /// every `every`.
+    fn take(&mut self, env: &mut FallRecovery, k: usize, success: bool) -> Result<()> {
+        self.phase = self.phase.next(
+            orientation_error(env.world().gravity_in_base()),
+            env.status().base_height,
+            self.success_max_tilt,
+            self.success_height,
+        );
+        if !k.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        let mut f = self
+            .camera
+            .render(env.world_mut())
+            .map_err(anyhow::Error::msg)?;
+        mark_status(&mut f, success);
+        if self.overlay {
+            let t = k as f64 / self.policy_hz;
+            let standing = if success { "  standing" } else { "" };
+            overlay_text(
+                &mut f,
+                &format!("{t:4.1} s  {}{standing}", self.phase.name()),
+            )?;
+        }
+        self.frames.push(f);
+        Ok(())
+    }
 }
 
 /// Writes `text` into the frame's lower left corner (embedded DejaVu Sans via plotters).

@@ -271,7 +271,7 @@ mod tests {
         .unwrap();
         let out = dir.join("terms.png");
         plot_runs(
-            &[path.clone()],
+            std::slice::from_ref(&path),
             &[],
             "episodes",
             "reward/base_pose",
@@ -282,7 +282,7 @@ mod tests {
         .unwrap();
         assert!(out.is_file());
         let err = plot_runs(
-            &[path.clone()],
+            std::slice::from_ref(&path),
             &[],
             "episodes",
             "reward/nope",

@@ -1,11 +1,11 @@
 //! `getup view`: the interactive MuJoCo viewer running a policy live (cargo feature `viewer`).
 //! A panel offers "New fall" (also MuJoCo's Backspace reset) and "Push" (also key P); MuJoCo's
-//! own mouse perturbation (double-click a body, Ctrl + right drag) pushes anywhere. Each new fall
-//! and push is logged on stderr.
+//! own mouse perturbation (double-click a body, Ctrl + right drag) pushes anywhere. Each episode
+//! runs to the task's end, then the next fall starts; each new fall and push is logged on stderr.
 
 use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
 use anyhow::{Result, anyhow};
-use getup_rl::Env;
+use getup_rl::{Env, run_episode};
 use getup_sim::mujoco_rs::viewer::{MjViewer, egui};
 use getup_task::{InitMode, Push};
 use std::path::Path;
@@ -58,52 +58,62 @@ pub fn view(
         });
     }
     let mut obs = vec![0.0f32; env.obs_dim()];
-    let mut seed = EVAL_SEED_BASE;
-    env.reset(seed, &mut obs);
     let dt = Duration::from_secs_f64(1.0 / task.policy_hz);
-    let mut last_time = env.world().time();
     let opened = Instant::now();
     let open = |viewer: &MjViewer| {
         viewer.running() && close_after_seconds.is_none_or(|s| opened.elapsed().as_secs_f64() < s)
     };
-    while open(&viewer) {
-        let tick = Instant::now();
-        // Backspace in the viewer resets MuJoCo's data: time runs backwards.
-        if new_fall.swap(false, Ordering::Relaxed) || env.world().time() < last_time {
-            seed += 1;
-            env.set_push(None);
-            env.reset(seed, &mut obs);
-            eprintln!("new fall (start seed {seed})");
-        }
-        if push.swap(false, Ordering::Relaxed) {
-            let now = env.steps() as f64 / task.policy_hz;
-            env.set_push(Some(Push::sideways(
-                push_impulse_per_kg,
-                robot.total_mass,
-                now,
-                crate::eval::PUSH_SECONDS,
-            )));
-            eprintln!("push of {push_impulse_per_kg} N s/kg at {now:.2} s");
-        }
-        let a = pol.act(&obs);
-        env.step(&a, &mut obs);
-        last_time = env.world().time();
-        let st = env.status();
-        if let Ok(mut s) = status.lock() {
-            *s = format!(
-                "t {:.1} s, base {:.2} m: {}",
-                env.steps() as f64 / task.policy_hz,
-                st.base_height,
-                if st.success { "standing" } else { "recovering" }
-            );
-        }
-        viewer.sync_data(env.world_mut().data_mut());
-        viewer.render().map_err(|e| anyhow!("viewer: {e:?}"))?;
-        if let Some(rest) = dt.checked_sub(tick.elapsed()) {
-            std::thread::sleep(rest);
-        }
+    let mut failure = None;
+    // Fall after fall: each episode runs to its end (or a "New fall"), then the next seed.
+    let mut seed = EVAL_SEED_BASE;
+    while open(&viewer) && failure.is_none() {
+        env.set_push(None);
+        env.reset(seed, &mut obs);
+        eprintln!("new fall (start seed {seed})");
+        let mut last_time = env.world().time();
+        let mut tick = Instant::now();
+        run_episode(
+            &mut env,
+            &mut obs,
+            |o| pol.act(o),
+            |env, k, s| {
+                if push.swap(false, Ordering::Relaxed) {
+                    let now = k as f64 / task.policy_hz;
+                    env.set_push(Some(Push::sideways(
+                        push_impulse_per_kg,
+                        robot.total_mass,
+                        now,
+                        crate::eval::PUSH_SECONDS,
+                    )));
+                    eprintln!("push of {push_impulse_per_kg} N s/kg at {now:.2} s");
+                }
+                if let Ok(mut line) = status.lock() {
+                    *line = format!(
+                        "t {:.1} s, base {:.2} m: {}",
+                        k as f64 / task.policy_hz,
+                        env.status().base_height,
+                        if s.success { "standing" } else { "recovering" }
+                    );
+                }
+                viewer.sync_data(env.world_mut().data_mut());
+                if let Err(e) = viewer.render() {
+                    failure = Some(anyhow!("viewer: {e:?}"));
+                    return false;
+                }
+                if let Some(rest) = dt.checked_sub(tick.elapsed()) {
+                    std::thread::sleep(rest);
+                }
+                tick = Instant::now();
+                // Backspace in the viewer resets MuJoCo's data: time runs backwards.
+                let reset =
+                    new_fall.swap(false, Ordering::Relaxed) || env.world().time() < last_time;
+                last_time = env.world().time();
+                open(&viewer) && !reset
+            },
+        );
+        seed += 1;
     }
-    Ok(())
+    failure.map_or(Ok(()), Err)
 }
 
 fn policy_label() -> &'static str {

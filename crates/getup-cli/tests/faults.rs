@@ -308,8 +308,8 @@ fn nan_weights_in_a_checkpoint_stop_the_resume_and_nothing_is_overwritten() {
         "--episodes",
         "2",
     ]);
-    // NaN bytes over the end of the critic's record, its size unchanged.
-    let critic = dir.join("checkpoint/critic.bpk");
+    // NaN bytes over the end of the critics' weights, the file's size unchanged.
+    let critic = dir.join("checkpoint/critic.safetensors");
     let mut bytes = std::fs::read(&critic).unwrap();
     let n = bytes.len();
     bytes[n - 512..].fill(0xFF);
@@ -319,7 +319,7 @@ fn nan_weights_in_a_checkpoint_stop_the_resume_and_nothing_is_overwritten() {
     let err = stderr(&out);
     assert!(!out.status.success(), "{err}");
     assert!(
-        err.contains("critic.bpk") && err.contains("not all finite"),
+        err.contains("critic.safetensors") && err.contains("not all finite"),
         "{err}"
     );
     assert!(snapshot(&dir) == before, "the run folder changed");

@@ -99,6 +99,33 @@ pub fn run_episode<E: Env + ?Sized>(
     }
 }
 
+/// One episode per environment, in parallel (a rayon task each), in environment order:
+/// `start(i, env, obs)` resets environment `i`, `policy()` makes each episode's policy (one per
+/// task, so that none waits on another), and `finish` reads what the caller wants of the ended
+/// episode and its environment. The same results as [`run_episode`] one after another.
+pub fn run_episodes<E, P, R>(
+    envs: &mut [E],
+    policy: &(impl Fn() -> P + Sync),
+    start: impl Fn(usize, &mut E, &mut [f32]) + Sync,
+    finish: impl Fn(&mut E, Episode) -> R + Sync,
+) -> Vec<R>
+where
+    E: Env + Send,
+    P: FnMut(&[f32]) -> Vec<f32>,
+    R: Send,
+{
+    use rayon::prelude::*;
+    envs.par_iter_mut()
+        .enumerate()
+        .map(|(i, env)| {
+            let mut obs = vec![0.0f32; env.obs_dim()];
+            start(i, env, &mut obs);
+            let episode = run_episode(env, &mut obs, policy(), |_, _, _| true);
+            finish(env, episode)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,9 +140,9 @@ mod tests {
         fn act_dim(&self) -> usize {
             1
         }
-        fn reset(&mut self, _seed: u64, obs: &mut [f32]) {
+        fn reset(&mut self, seed: u64, obs: &mut [f32]) {
             self.0 = 0;
-            obs[0] = 0.0;
+            obs[0] = seed as f32;
         }
         fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Step {
             self.0 += 1;
@@ -153,5 +180,28 @@ mod tests {
         env.reset(0, &mut obs);
         let e = run_episode(&mut env, &mut obs, |_| vec![1.0], |_, k, _| k < 2);
         assert_eq!((e.steps, e.succeeded()), (2, false));
+    }
+
+    #[test]
+    fn parallel_episodes_are_the_sequential_ones_in_environment_order() {
+        // The first observation is the seed, so each environment's return is its own.
+        let policy = || |o: &[f32]| vec![2.0 * o[0] + 1.0];
+        let mut envs: Vec<Counter> = (0..7).map(|_| Counter(0)).collect();
+        let parallel = run_episodes(
+            &mut envs,
+            &policy,
+            |i, e, o| e.reset(10 + i as u64, o),
+            |e, episode| (episode.episode_return, episode.steps, e.0),
+        );
+        let sequential: Vec<_> = (0..7)
+            .map(|i| {
+                let (mut env, mut obs) = (Counter(0), [0.0]);
+                env.reset(10 + i, &mut obs);
+                let e = run_episode(&mut env, &mut obs, policy(), |_, _, _| true);
+                (e.episode_return, e.steps, env.0)
+            })
+            .collect();
+        assert_eq!(parallel, sequential);
+        assert_ne!(parallel[0], parallel[1]);
     }
 }

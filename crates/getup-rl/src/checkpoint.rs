@@ -3,11 +3,11 @@
 //! generator states and the replay buffer, so a killed run resumes where it was saved.
 //! Every write goes to a temporary folder first and is renamed into place.
 
+use crate::actor::{ActorSampler, actor_layout};
 use crate::normalizer::Normalizer;
 use crate::replay::Replay;
 use crate::sac::{Sac, SacConfig};
-use burn::module::Module;
-use burn::store::{ModuleSnapshot, SafetensorsStore};
+use crate::weights::{self, ACTOR, CRITICS};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -83,32 +83,13 @@ pub fn write_atomically(
     Ok(())
 }
 
-fn save_module<M: Module>(m: &M, path: &Path) -> Result<(), CheckpointError> {
-    m.save_into(&mut SafetensorsStore::from_file(path).overwrite(true))
-        .map_err(|e| io(path, e))
-}
-
-fn load_module<M: Module>(mut m: M, path: &Path) -> Result<M, CheckpointError> {
-    if !path.is_file() {
-        return Err(io(path, "file is missing"));
-    }
-    let result = m
-        .load_from(&mut SafetensorsStore::from_file(path))
-        .map_err(|e| corrupt(path, e))?;
-    if !result.errors.is_empty() || !result.missing.is_empty() {
-        return Err(corrupt(
-            path,
-            format!(
-                "tensors do not fit the network: {:?} {:?}",
-                result.errors, result.missing
-            ),
-        ));
-    }
-    Ok(m)
-}
+/// The checkpoint's networks besides the deployed actor (the policy file).
+const ONLINE_ACTOR_FILE: &str = "online_actor.safetensors";
+const CRITIC_FILE: &str = "critic.safetensors";
+const TARGET_FILE: &str = "target.safetensors";
 
 /// Writes the actor and its header into `dir` (not atomic by itself; see `write_atomically`).
-/// The actor saved is the deployed one ([`Sac::deployed_actor`]).
+/// The actor saved is the deployed one ([`Sac::deployed_params`]).
 pub fn save_policy(dir: &Path, sac: &Sac, meta: &PolicyMeta) -> Result<(), CheckpointError> {
     if let Some(net) = sac.non_finite_network() {
         return Err(CheckpointError::Mismatch {
@@ -116,7 +97,9 @@ pub fn save_policy(dir: &Path, sac: &Sac, meta: &PolicyMeta) -> Result<(), Check
             message: format!("not written: the {net}'s parameters are not all finite"),
         });
     }
-    save_module(&sac.deployed_actor(), &dir.join(ACTOR_FILE))?;
+    let path = dir.join(ACTOR_FILE);
+    weights::save(&path, &[(ACTOR, sac.actor_layout(), sac.deployed_params())])
+        .map_err(|e| io(&path, e))?;
     let json = serde_json::to_string_pretty(meta).expect("serialisable");
     std::fs::write(dir.join(META_FILE), json).map_err(|e| io(&dir.join(META_FILE), e))
 }
@@ -131,8 +114,7 @@ pub fn read_meta(dir: &Path) -> Result<PolicyMeta, CheckpointError> {
 /// replay) and the observation normaliser it was trained with.
 pub struct Policy {
     pub meta: PolicyMeta,
-    actor: crate::nets::Actor,
-    sampler: crate::sac::ActorSampler,
+    sampler: ActorSampler,
 }
 
 impl Policy {
@@ -160,25 +142,16 @@ impl Policy {
         meta.sac
             .check()
             .map_err(|e| corrupt(&dir.join(META_FILE), format!("sac: {e}")))?;
-        let device = burn::prelude::Device::flex();
-        let actor = crate::nets::Actor::new(meta.obs_dim, meta.act_dim, &meta.sac.hidden, &device);
-        let actor = load_module(actor, &dir.join(ACTOR_FILE))?;
-        let sampler = crate::sac::ActorSampler::standalone(
-            actor.clone(),
-            &meta.sac,
-            meta.obs_dim,
-            meta.act_dim,
-        );
-        Ok(Policy {
-            meta,
-            actor,
-            sampler,
-        })
+        let layout = actor_layout(&meta.sac, meta.obs_dim, meta.act_dim);
+        let path = dir.join(ACTOR_FILE);
+        let mut nets = load_file(&path, &[(ACTOR, &layout)])?;
+        let sampler = ActorSampler::new(&meta.sac, meta.obs_dim, meta.act_dim, nets.remove(0), 0);
+        Ok(Policy { meta, sampler })
     }
 
-    /// The deterministic action's network, layer by layer (see [`crate::nets::Actor::mean_layers`]).
+    /// The deterministic action's network, layer by layer (see [`ActorSampler::mean_layers`]).
     pub fn mean_layers(&self) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
-        self.actor.mean_layers()
+        self.sampler.mean_layers()
     }
 
     /// Deterministic action (tanh of the mean) for one raw observation.
@@ -187,6 +160,24 @@ impl Policy {
         self.meta.normalizer.apply(&mut x);
         self.sampler.act(&x, 1, true)
     }
+}
+
+/// [`weights::load`] with the file's path in its errors.
+fn load_file(
+    path: &Path,
+    nets: &[(&str, &crate::kernel::MlpLayout)],
+) -> Result<Vec<Vec<f32>>, CheckpointError> {
+    if !path.is_file() {
+        return Err(io(path, "file is missing"));
+    }
+    let nets = weights::load(path, nets).map_err(|e| corrupt(path, e))?;
+    if nets.iter().flatten().any(|x| !x.is_finite()) {
+        return Err(corrupt(
+            path,
+            "the parameters are not all finite (NaN or infinite)",
+        ));
+    }
+    Ok(nets)
 }
 
 /// Learner state besides the networks.
@@ -210,15 +201,15 @@ pub fn save_checkpoint(
 ) -> Result<(), CheckpointError> {
     write_atomically(dir, |tmp| {
         save_policy(tmp, sac, meta)?;
-        // Burnpack records keep parameter ids, which the optimiser states are keyed by.
-        for (name, record) in [
-            ("actor.bpk", sac.actor().into_record()),
-            ("critic.bpk", sac.critic().into_record()),
-            ("target.bpk", sac.target().into_record()),
-        ] {
-            record
-                .save(tmp.join(name))
-                .map_err(|e| io(&tmp.join(name), format!("{e:?}")))?;
+        let (a, c) = (sac.actor_layout(), sac.critic_layout());
+        let (critic, target) = (sac.critic_params(), sac.target_params());
+        let files = [
+            (ONLINE_ACTOR_FILE, vec![(ACTOR, a, sac.actor_params())]),
+            (CRITIC_FILE, twins(c, critic)),
+            (TARGET_FILE, twins(c, target)),
+        ];
+        for (name, nets) in files {
+            weights::save(&tmp.join(name), &nets).map_err(|e| io(&tmp.join(name), e))?;
         }
         sac.save_optimizers(tmp).map_err(|e| io(tmp, e))?;
         let json = serde_json::to_string(state).expect("serialisable");
@@ -227,6 +218,15 @@ pub fn save_checkpoint(
             .save(&tmp.join("replay.bin"))
             .map_err(|e| io(&tmp.join("replay.bin"), e))
     })
+}
+
+/// The twin critics of one flat vector (q1 then q2), as [`weights::save`] takes them.
+fn twins<'a>(
+    layout: &'a crate::kernel::MlpLayout,
+    params: &'a [f32],
+) -> Vec<(&'static str, &'a crate::kernel::MlpLayout, &'a [f32])> {
+    let (q1, q2) = params.split_at(layout.len());
+    vec![(CRITICS[0], layout, q1), (CRITICS[1], layout, q2)]
 }
 
 /// Loads a checkpoint saved by [`save_checkpoint`] into fresh objects of the same shape.
@@ -245,32 +245,27 @@ pub fn load_checkpoint(
             ),
         });
     }
-    let record = |name: &str| {
-        burn::store::ModuleRecord::load(dir.join(name))
-            .map_err(|e| corrupt(&dir.join(name), format!("{e:?}")))
-    };
-    let fit = |e: burn::store::RecordError, name: &str| corrupt(&dir.join(name), format!("{e:?}"));
-    sac.actor = sac
-        .actor
-        .clone()
-        .try_load_record(record("actor.bpk")?)
-        .map_err(|e| fit(e, "actor.bpk"))?;
-    sac.critic = sac
-        .critic
-        .clone()
-        .try_load_record(record("critic.bpk")?)
-        .map_err(|e| fit(e, "critic.bpk"))?;
-    sac.target = sac
-        .target
-        .clone()
-        .try_load_record(record("target.bpk")?)
-        .map_err(|e| fit(e, "target.bpk"))?;
+    if !dir.join(CRITIC_FILE).exists() && dir.join("critic.bpk").exists() {
+        return Err(CheckpointError::Mismatch {
+            path: dir.to_path_buf(),
+            message: "a checkpoint of an older getup (networks as burn records); resume it \
+                      with that version, or start a new run"
+                .into(),
+        });
+    }
+    let (a, c) = (sac.actor_layout().clone(), sac.critic_layout().clone());
+    let twin_names = [(CRITICS[0], &c), (CRITICS[1], &c)];
+    let actor = load_file(&dir.join(ONLINE_ACTOR_FILE), &[(ACTOR, &a)])?.remove(0);
+    let critic = load_file(&dir.join(CRITIC_FILE), &twin_names)?.concat();
+    let target = load_file(&dir.join(TARGET_FILE), &twin_names)?.concat();
+    sac.set_networks(actor, critic, target)
+        .map_err(|e| corrupt(dir, e))?;
     sac.load_optimizers(dir).map_err(|e| corrupt(dir, e))?;
     if sac.cfg.policy_average > 0.0 {
-        // The policy beside the records is the average (or, from a run without averaging,
+        // The policy beside the networks is the average (or, from a run without averaging,
         // the online actor: a fine start for one).
-        let deployed = load_module(sac.actor.valid(), &dir.join(ACTOR_FILE))?;
-        sac.set_averaged(crate::fused::flatten(&deployed));
+        let deployed = load_file(&dir.join(ACTOR_FILE), &[(ACTOR, &a)])?.remove(0);
+        sac.set_averaged(deployed);
     }
     let path = dir.join("trainer.json");
     let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;

@@ -3,12 +3,12 @@
 //! with bias, ReLU, the tanh-Gaussian and the losses' gradients each fused into one pass.
 //!
 //! Why: through burn's autodiff the update took about 2x the time of its matrix products alone
-//! (allocations, copies, bookkeeping per operation). The arithmetic is that of
-//! [`crate::Sac::update_autodiff`], which stays as the readable reference:
-//! `hand_written_update_matches_autodiff` checks the two step by step.
+//! (allocations, copies, bookkeeping per operation). The arithmetic is that of the autodiff
+//! update in `reference.rs` (tests and the `burn-reference` feature only), which stays as the
+//! readable reference: `hand_written_update_matches_autodiff` checks the two step by step.
 //!
-//! Layout: a network's parameters as [`crate::fused::flatten`] lays out burn's `Linear` layers,
-//! per layer the weight (inputs x outputs, row-major) then the bias.
+//! Layout: a network's parameters as one flat vector, per layer the weight (inputs x outputs,
+//! row-major) then the bias, the order burn's `Linear` layers visit them in.
 
 /// Layer sizes of an MLP with ReLU between layers (none after the last), and where each
 /// layer's parameters start in the flat vector.
@@ -52,6 +52,39 @@ impl MlpLayout {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Fresh parameters, each U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (PyTorch's `Linear` default),
+    /// drawn from `rng` in the flat order: per layer the weight, then the bias (a bias takes
+    /// its weight's fan-in).
+    pub fn init_uniform(&self, rng: &mut impl rand::Rng) -> Vec<f32> {
+        let mut params = Vec::with_capacity(self.len());
+        for &(i, o, _) in &self.layers {
+            let bound = 1.0 / (i as f64).sqrt();
+            params.extend((0..i * o + o).map(|_| rng.random_range(-bound..bound) as f32));
+        }
+        params
+    }
+
+    /// Each layer as (inputs, outputs, weight row-major inputs x outputs, bias) of `params`,
+    /// the last layer cut to its first `keep_outputs` outputs: an actor's deterministic path
+    /// keeps the means and drops the log-stds.
+    pub fn dense_layers(
+        &self,
+        params: &[f32],
+        keep_outputs: usize,
+    ) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
+        let last = self.layers.len() - 1;
+        self.layers
+            .iter()
+            .enumerate()
+            .map(|(l, &(i, o, at))| {
+                let (weight, bias) = (&params[at..at + i * o], &params[at + i * o..at + i * o + o]);
+                let kept = if l == last { keep_outputs.min(o) } else { o };
+                let weight = weight.chunks_exact(o).flat_map(|row| &row[..kept]);
+                (i, kept, weight.copied().collect(), bias[..kept].to_vec())
+            })
+            .collect()
     }
 }
 

@@ -1,13 +1,14 @@
 //! The off-policy loop: many environments collect transitions into the replay buffer while SAC
 //! updates at a set update-to-data ratio. Generic over any [`Env`].
 
+use crate::actor::ActorSampler;
 use crate::checkpoint::{
     CheckpointError, PolicyMeta, TrainerState, load_checkpoint, save_checkpoint,
 };
 use crate::env::{Env, add_metrics};
 use crate::normalizer::Normalizer;
 use crate::replay::{Batch, Replay};
-use crate::sac::{ActorSampler, Sac, SacConfig, UpdateStats};
+use crate::sac::{Sac, SacConfig, UpdateStats};
 use crate::vec_env::VecEnv;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -161,9 +162,10 @@ impl<E: Env> Learner<E> {
     ) -> Result<(serde_json::Value, serde_json::Value), CheckpointError> {
         let (meta, state) = load_checkpoint(dir, &mut self.sac, &mut self.replay)?;
         if let Some(net) = self.sac.non_finite_network() {
+            // Each network file was checked as it was read; what is left is the temperature.
             let file = match net {
-                "temperature" => "trainer.json".to_string(),
-                net => format!("{net}.bpk"),
+                "temperature" => "trainer.json",
+                _ => "",
             };
             return Err(CheckpointError::Corrupt {
                 path: dir.join(file),
@@ -369,61 +371,4 @@ fn collect<E: Env>(
         }
         r
     })
-}
-
-/// Runs one episode with the deterministic mean action; returns (return, success at the end,
-/// steps). `start` resets the environment.
-pub fn evaluate<E: Env>(
-    env: &mut E,
-    sac: &mut Sac,
-    normalizer: &Normalizer,
-    start: impl FnOnce(&mut E, &mut [f32]),
-) -> (f64, bool, usize) {
-    rollout(env, normalizer, start, |x| sac.act(x, 1, true))
-}
-
-/// Deterministic rollouts of one frozen policy, one per environment, in parallel (a rayon task
-/// each); `start(i, env, obs)` resets environment `i`. Results in environment order, the same
-/// as [`evaluate`]'s one after another.
-pub fn evaluate_many<E: Env + Send>(
-    envs: &mut [E],
-    sampler: &ActorSampler,
-    normalizer: &Normalizer,
-    start: impl Fn(usize, &mut E, &mut [f32]) + Sync,
-) -> Vec<(f64, bool, usize)> {
-    use rayon::prelude::*;
-    envs.par_iter_mut()
-        .enumerate()
-        .map(|(i, env)| {
-            let mut policy = sampler.clone();
-            rollout(
-                env,
-                normalizer,
-                |e, o| start(i, e, o),
-                |x| policy.act(x, 1, true),
-            )
-        })
-        .collect()
-}
-
-fn rollout<E: Env>(
-    env: &mut E,
-    normalizer: &Normalizer,
-    start: impl FnOnce(&mut E, &mut [f32]),
-    mut act: impl FnMut(&[f32]) -> Vec<f32>,
-) -> (f64, bool, usize) {
-    let mut obs = vec![0.0f32; env.obs_dim()];
-    start(env, &mut obs);
-    let mut x = vec![0.0f32; obs.len()];
-    let e = getup_env::run_episode(
-        env,
-        &mut obs,
-        |o| {
-            x.copy_from_slice(o);
-            normalizer.apply(&mut x);
-            act(&x)
-        },
-        |_, _, _| true,
-    );
-    (e.episode_return, e.succeeded(), e.steps)
 }

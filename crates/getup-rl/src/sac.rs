@@ -1,12 +1,13 @@
 //! Soft Actor-Critic (III.D, Table II) with the smoothing loss of III.E, eq. (2)-(3).
+//!
+//! The agent's parameters live here as flat vectors (actor, twin critics, target critics, the
+//! averaged actor); the update on them is written out by hand ([`crate::kernel`]). burn's
+//! autodiff version of the same update is the test oracle (`reference.rs`).
 
-use crate::fused::{AdamW, flatten, polyak, unflatten};
+use crate::actor::{ActorSampler, actor_layout, critic_layout};
+use crate::fused::{AdamW, polyak};
 use crate::kernel::{self, MlpLayout, Tape};
-use crate::nets::{Actor, Critic};
 use crate::replay::Batch;
-use burn::module::{Module, ModuleMapper, Param};
-use burn::prelude::*;
-use burn::tensor::TensorData;
 use getup_env::Retired;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -136,34 +137,6 @@ pub struct UpdateStats {
     pub q_mean: f64,
 }
 
-/// Squashes raw log-std into [min, max] smoothly.
-pub fn bound_log_std(raw: Tensor<2>, min: f64, max: f64) -> Tensor<2> {
-    raw.tanh()
-        .add_scalar(1.0)
-        .mul_scalar(0.5 * (max - min))
-        .add_scalar(min)
-}
-
-/// Reparameterised sample of the tanh-Gaussian: a = tanh(mean + std * eps), with
-/// log pi(a) = sum_i [log N(u_i; mean_i, std_i) - log(1 - tanh(u_i)^2)], the second term in the
-/// stable form 2 (log 2 - u - softplus(-2u)). Returns (a, log pi) with log pi `batch x 1`.
-pub fn tanh_gaussian_sample(
-    mean: Tensor<2>,
-    log_std: Tensor<2>,
-    eps: Tensor<2>,
-) -> (Tensor<2>, Tensor<2>) {
-    let u = mean + log_std.clone().exp() * eps.clone();
-    let log_normal =
-        eps.square().mul_scalar(-0.5) - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
-    let neg2u = u.clone().mul_scalar(-2.0);
-    let softplus = burn::tensor::activation::relu(neg2u.clone()) + neg2u.abs().neg().exp().log1p();
-    let log_det = (u.clone().neg() - softplus)
-        .add_scalar(std::f64::consts::LN_2)
-        .mul_scalar(2.0);
-    let logp = (log_normal - log_det).sum_dim(1);
-    (u.tanh(), logp)
-}
-
 /// The parts of [`Sac`] that are not tensors, for checkpoints.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SacState {
@@ -227,106 +200,6 @@ impl ScalarAdam {
     }
 }
 
-pub use crate::fused::soft_update;
-
-/// Re-draws every parameter as U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (PyTorch's Linear default)
-/// from `rng`. Visiting order is weight then bias of each layer; a bias uses its weight's fan-in.
-struct UniformInit<'a> {
-    rng: &'a mut ChaCha8Rng,
-    fan_in: usize,
-}
-impl ModuleMapper for UniformInit<'_> {
-    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        let rng = &mut *self.rng;
-        let fan_in = &mut self.fan_in;
-        param.map(|t| {
-            let dims = t.dims();
-            if D == 2 {
-                *fan_in = dims[0];
-            }
-            let bound = 1.0 / (*fan_in as f64).sqrt();
-            let n = t.shape().num_elements();
-            let values: Vec<f32> = (0..n)
-                .map(|_| rand::Rng::random_range(rng, -bound..bound) as f32)
-                .collect();
-            let device = t.device();
-            let fresh = Tensor::<1>::from_data(TensorData::new(values, [n]), &device).reshape(dims);
-            if t.is_autodiff() {
-                fresh.autodiff().require_grad()
-            } else {
-                fresh
-            }
-        })
-    }
-}
-
-fn init_uniform<M: Module>(module: M, rng: &mut ChaCha8Rng) -> M {
-    module.map(&mut UniformInit { rng, fan_in: 1 })
-}
-
-/// A frozen actor that samples actions (see [`Sac::sampler`]).
-#[derive(Clone)]
-pub struct ActorSampler {
-    actor: Actor,
-    device: Device,
-    log_std: (f64, f64),
-    obs_dim: usize,
-    act_dim: usize,
-    rng: ChaCha8Rng,
-}
-
-impl ActorSampler {
-    /// An actor on its own (no learner): a loaded policy's (see [`crate::Policy`]).
-    pub(crate) fn standalone(
-        actor: Actor,
-        cfg: &SacConfig,
-        obs_dim: usize,
-        act_dim: usize,
-    ) -> Self {
-        ActorSampler {
-            actor,
-            device: Device::flex(),
-            log_std: (cfg.log_std_min, cfg.log_std_max),
-            obs_dim,
-            act_dim,
-            rng: ChaCha8Rng::seed_from_u64(0),
-        }
-    }
-
-    /// The same frozen actor with its own noise stream (one per environment, so that each
-    /// environment's actions do not depend on the order the environments ran in).
-    pub fn reseeded(&self, seed: u64) -> ActorSampler {
-        ActorSampler {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            ..self.clone()
-        }
-    }
-
-    /// Actions for `rows` normalised observations: tanh(mean) when `deterministic`, else a sample.
-    pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
-        let x = Tensor::from_data(
-            TensorData::new(obs.to_vec(), [rows, self.obs_dim]),
-            &self.device,
-        );
-        let (mean, raw) = self.actor.forward(x);
-        let a = if deterministic {
-            mean.tanh()
-        } else {
-            let n: Vec<f32> = (0..rows * self.act_dim)
-                .map(|_| StandardNormal.sample(&mut self.rng))
-                .collect();
-            let eps = Tensor::from_data(TensorData::new(n, [rows, self.act_dim]), &self.device);
-            tanh_gaussian_sample(
-                mean,
-                bound_log_std(raw, self.log_std.0, self.log_std.1),
-                eps,
-            )
-            .0
-        };
-        a.into_data().try_to_vec::<f32>().expect("f32 actions")
-    }
-}
-
 /// Files of the optimiser states in a checkpoint (moments of [`AdamW`]).
 const ACTOR_OPTIM: &str = "actor_optim.bin";
 const CRITIC_OPTIM: &str = "critic_optim.bin";
@@ -335,28 +208,20 @@ pub struct Sac {
     pub cfg: SacConfig,
     pub obs_dim: usize,
     pub act_dim: usize,
-    device: Device,
-    inner: Device,
-    // The modules; after a hand-written update (`stale`) the flat vectors below are newer and
-    // the accessors `actor()`, `critic()`, `target()` read those.
-    pub(crate) actor: Actor,
-    pub(crate) critic: Critic,
-    pub(crate) target: Critic,
-    stale: bool,
-    actor_layout: MlpLayout,
-    critic_layout: MlpLayout,
-    work: Workspace,
-    actor_opt: AdamW,
-    critic_opt: AdamW,
-    /// The target critic's parameters as one vector (empty: read them from `target`).
-    target_params: Vec<f32>,
+    pub(crate) actor_layout: MlpLayout,
+    /// One twin's layout; `critic` and `target` hold both twins, q1 then q2.
+    pub(crate) critic_layout: MlpLayout,
+    pub(crate) actor: Vec<f32>,
+    pub(crate) critic: Vec<f32>,
+    pub(crate) target: Vec<f32>,
     /// The averaged actor's parameters (empty: none yet, the online actor stands in).
     averaged: Vec<f32>,
-    /// The deployed actor, built once per update from `averaged` (None: build it).
-    deployed: Option<Actor>,
-    log_alpha: f64,
+    work: Workspace,
+    pub(crate) actor_opt: AdamW,
+    pub(crate) critic_opt: AdamW,
+    pub(crate) log_alpha: f64,
     alpha_opt: ScalarAdam,
-    rng: ChaCha8Rng,
+    pub(crate) rng: ChaCha8Rng,
     pub updates: u64,
     /// Set when an update met a loss or gradient that is not finite: that update and every
     /// later one changes nothing, so no NaN reaches the parameters.
@@ -368,19 +233,14 @@ impl Sac {
         if let Err(e) = cfg.check() {
             panic!("SacConfig: {e}");
         }
-        let inner = Device::flex();
-        let device = inner.clone().autodiff();
-        // Parameters are drawn from this run's own generator, so the seed alone fixes them.
+        let actor_layout = actor_layout(&cfg, obs_dim, act_dim);
+        let critic_layout = critic_layout(&cfg, obs_dim, act_dim);
+        // Parameters are drawn from this run's own generator, so the seed alone fixes them:
+        // the actor, then the twins.
         let mut init_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x1417);
-        let actor = init_uniform(
-            Actor::new(obs_dim, act_dim, &cfg.hidden, &device),
-            &mut init_rng,
-        );
-        let critic = init_uniform(
-            Critic::new(obs_dim, act_dim, &cfg.hidden, &device),
-            &mut init_rng,
-        );
-        let target = critic.valid();
+        let actor = actor_layout.init_uniform(&mut init_rng);
+        let mut critic = critic_layout.init_uniform(&mut init_rng);
+        critic.extend(critic_layout.init_uniform(&mut init_rng));
         let opt = || AdamW::new(1e-8, cfg.weight_decay as f32);
         let log_alpha = match cfg.entropy {
             Entropy::Auto { initial_alpha, .. } => initial_alpha.ln(),
@@ -389,20 +249,15 @@ impl Sac {
         Sac {
             obs_dim,
             act_dim,
-            actor_opt: opt(),
-            critic_opt: opt(),
-            target_params: Vec::new(),
-            stale: false,
-            actor_layout: MlpLayout::new(obs_dim, &cfg.hidden, 2 * act_dim),
-            critic_layout: MlpLayout::new(obs_dim + act_dim, &cfg.hidden, 1),
-            work: Workspace::default(),
-            averaged: Vec::new(),
-            deployed: None,
+            actor_layout,
+            critic_layout,
+            target: critic.clone(),
             actor,
             critic,
-            target,
-            device,
-            inner,
+            averaged: Vec::new(),
+            work: Workspace::default(),
+            actor_opt: opt(),
+            critic_opt: opt(),
             log_alpha,
             alpha_opt: ScalarAdam::default(),
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5AC),
@@ -416,39 +271,58 @@ impl Sac {
         self.log_alpha.exp()
     }
 
-    /// The actor as it is now (with autodiff; `.valid()` for inference).
-    pub fn actor(&self) -> Actor {
-        if self.stale {
-            unflatten(self.actor.clone(), self.actor_opt.params())
+    /// The online actor's parameters (flat, [`MlpLayout`]'s order).
+    pub fn actor_params(&self) -> &[f32] {
+        &self.actor
+    }
+
+    /// The twin critics' parameters, q1 then q2.
+    pub fn critic_params(&self) -> &[f32] {
+        &self.critic
+    }
+
+    /// The target critics' parameters, q1 then q2.
+    pub fn target_params(&self) -> &[f32] {
+        &self.target
+    }
+
+    /// The actor that test rollouts use and policies save: the parameter average when
+    /// `policy_average` is on and an update has been made, else the online actor.
+    pub fn deployed_params(&self) -> &[f32] {
+        if self.averaged.is_empty() {
+            &self.actor
         } else {
-            self.actor.clone()
+            &self.averaged
         }
     }
 
-    /// The twin critics as they are now.
-    pub fn critic(&self) -> Critic {
-        if self.stale {
-            unflatten(self.critic.clone(), self.critic_opt.params())
-        } else {
-            self.critic.clone()
-        }
+    pub fn actor_layout(&self) -> &MlpLayout {
+        &self.actor_layout
     }
 
-    /// The target critics as they are now.
-    pub fn target(&self) -> Critic {
-        if self.stale {
-            unflatten(self.target.clone(), &self.target_params)
-        } else {
-            self.target.clone()
-        }
+    pub fn critic_layout(&self) -> &MlpLayout {
+        &self.critic_layout
     }
 
-    /// Writes the flat parameters back into the modules (before an autodiff update).
-    fn sync_modules(&mut self) {
-        if self.stale {
-            (self.actor, self.critic, self.target) = (self.actor(), self.critic(), self.target());
-            self.stale = false;
+    /// Replaces the networks (resuming a run); each must fit its layout.
+    pub fn set_networks(
+        &mut self,
+        actor: Vec<f32>,
+        critic: Vec<f32>,
+        target: Vec<f32>,
+    ) -> Result<(), String> {
+        let (a, c) = (self.actor_layout.len(), 2 * self.critic_layout.len());
+        for (name, got, want) in [
+            ("actor", actor.len(), a),
+            ("critic", critic.len(), c),
+            ("target", target.len(), c),
+        ] {
+            if got != want {
+                return Err(format!("{name}: {got} parameters, the network has {want}"));
+            }
         }
+        (self.actor, self.critic, self.target) = (actor, critic, target);
+        Ok(())
     }
 
     pub fn state(&self) -> SacState {
@@ -479,22 +353,9 @@ impl Sac {
         Ok(())
     }
 
-    /// Loads the optimiser states; call it after the networks were loaded (it also drops the
-    /// flat copies of their parameters, so the next update reads the loaded ones).
+    /// Loads the optimiser states saved by [`Sac::save_optimizers`].
     pub fn load_optimizers(&mut self, dir: &std::path::Path) -> Result<(), String> {
-        if !dir.join(ACTOR_OPTIM).exists() && dir.join("actor_optim.bpk").exists() {
-            return Err(format!(
-                "{}: optimiser states of an older getup (burn records, before the fused AdamW); \
-                 resume it with that version, or start a new run",
-                dir.display()
-            ));
-        }
-        self.target_params.clear();
-        self.stale = false;
-        self.deployed = None;
-        self.actor_opt.forget_params();
-        self.critic_opt.forget_params();
-        let sizes = [flatten(&self.actor).len(), flatten(&self.critic).len()];
+        let sizes = [self.actor.len(), self.critic.len()];
         for ((file, opt), n) in [
             (ACTOR_OPTIM, &mut self.actor_opt),
             (CRITIC_OPTIM, &mut self.critic_opt),
@@ -508,52 +369,18 @@ impl Sac {
         Ok(())
     }
 
-    fn tensor(&self, data: &[f32], rows: usize, cols: usize, device: &Device) -> Tensor<2> {
-        Tensor::from_data(TensorData::new(data.to_vec(), [rows, cols]), device)
-    }
-
-    fn noise(&mut self, rows: usize, device: &Device) -> Tensor<2> {
-        let n: Vec<f32> = (0..rows * self.act_dim)
-            .map(|_| StandardNormal.sample(&mut self.rng))
-            .collect();
-        self.tensor(&n, rows, self.act_dim, device)
-    }
-
-    /// Actions for `rows` (already normalised) observations: the mean action tanh(mu) when
-    /// `deterministic`, else a sample. Uses a copy of the actor without autodiff.
-    /// The actor is the deployed one (the average, when on).
+    /// Actions for `rows` (already normalised) observations from the deployed actor (the
+    /// average, when on): the mean action tanh(mu) when `deterministic`, else a sample.
     pub fn act(&mut self, obs: &[f32], rows: usize, deterministic: bool) -> Vec<f32> {
         let seed = rand::Rng::random(&mut self.rng);
-        let actor = self.cached_deployed();
-        self.sampler_of(actor, seed).act(obs, rows, deterministic)
-    }
-
-    fn cached_deployed(&mut self) -> Actor {
-        match &self.deployed {
-            Some(a) => a.clone(),
-            None => {
-                let a = self.deployed_actor();
-                self.deployed = Some(a.clone());
-                a
-            }
-        }
+        self.sampler_of(self.deployed_params().to_vec(), seed)
+            .act(obs, rows, deterministic)
     }
 
     /// A frozen copy of the deployed actor for deterministic rollouts on other threads
-    /// (see [`crate::learner::evaluate_many`]); the learner's random stream is left as it is.
-    pub fn deployed_sampler(&mut self) -> ActorSampler {
-        let actor = self.cached_deployed();
-        self.sampler_of(actor, 0)
-    }
-
-    /// The actor that test rollouts use and policies save: the parameter average when
-    /// `policy_average` is on and an update has been made, else the online actor.
-    pub fn deployed_actor(&self) -> Actor {
-        if self.averaged.is_empty() {
-            self.actor().valid()
-        } else {
-            unflatten(self.actor.valid(), &self.averaged)
-        }
+    /// (validation, [`crate::run_episodes`]); the learner's random stream is left as it is.
+    pub fn deployed_sampler(&self) -> ActorSampler {
+        self.sampler_of(self.deployed_params().to_vec(), 0)
     }
 
     /// Sets the averaged actor's parameters (resuming a run); ignored with averaging off.
@@ -561,30 +388,21 @@ impl Sac {
         if self.cfg.policy_average > 0.0 {
             assert_eq!(params.len(), self.actor_layout.len(), "actor-shaped");
             self.averaged = params;
-            self.deployed = None;
         }
     }
 
-    /// A copy of the current actor (without autodiff) that acts on its own, e.g. on another
-    /// thread while this agent keeps learning; `seed` drives its exploration noise.
+    /// A copy of the current online actor that acts on its own, e.g. on another thread while
+    /// this agent keeps learning; `seed` drives its exploration noise.
     pub fn sampler(&self, seed: u64) -> ActorSampler {
-        self.sampler_of(self.actor().valid(), seed)
+        self.sampler_of(self.actor.clone(), seed)
     }
 
-    fn sampler_of(&self, actor: Actor, seed: u64) -> ActorSampler {
-        ActorSampler {
-            actor,
-            device: self.inner.clone(),
-            log_std: (self.cfg.log_std_min, self.cfg.log_std_max),
-            obs_dim: self.obs_dim,
-            act_dim: self.act_dim,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-        }
+    fn sampler_of(&self, params: Vec<f32>, seed: u64) -> ActorSampler {
+        ActorSampler::new(&self.cfg, self.obs_dim, self.act_dim, params, seed)
     }
 
     /// One gradient step of critics, actor and temperature on a batch whose observations are
-    /// already normalised, then the target update: [`Sac::update_autodiff`]'s arithmetic by
-    /// hand ([`crate::kernel`]), about half its time on a CPU.
+    /// already normalised, then the target update, by hand ([`crate::kernel`]).
     pub fn update(&mut self, b: &Batch) -> UpdateStats {
         if self.fault.is_some() {
             return UpdateStats::default();
@@ -602,11 +420,11 @@ impl Sac {
     /// finite, if any: checked after loading a checkpoint and before saving one.
     pub fn non_finite_network(&self) -> Option<&'static str> {
         let finite = |p: &[f32]| p.iter().all(|x| x.is_finite());
-        if !finite(&flatten(&self.actor())) {
+        if !finite(&self.actor) || !finite(&self.averaged) {
             Some("actor")
-        } else if !finite(&flatten(&self.critic())) {
+        } else if !finite(&self.critic) {
             Some("critic")
-        } else if !finite(&flatten(&self.target())) {
+        } else if !finite(&self.target) {
             Some("target")
         } else if self.log_alpha.is_nan() || !self.alpha().is_finite() {
             // A fixed temperature of 0 has a log of -inf, which is fine.
@@ -615,78 +433,11 @@ impl Sac {
             None
         }
     }
-
-    /// The update through burn's autodiff: the reference the hand-written one is checked
-    /// against (and the way to other backends).
-    pub fn update_autodiff(&mut self, b: &Batch) -> UpdateStats {
-        let _flush = kernel::FlushDenormals::new();
-        self.sync_modules();
-        let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
-        let (dev, inner) = (self.device.clone(), self.inner.clone());
-        let alpha = self.alpha();
-
-        // Critic target: y = r + gamma (1 - terminal) (min Q'(s', a') - alpha log pi(a'|s')).
-        let next_obs = self.tensor(&b.next_obs, n, d, &inner);
-        let (m, raw) = self.actor.valid().forward(next_obs.clone());
-        let eps = self.noise(n, &inner);
-        let (next_a, next_logp) = tanh_gaussian_sample(
-            m,
-            bound_log_std(raw, self.cfg.log_std_min, self.cfg.log_std_max),
-            eps,
-        );
-        let next_q = self.target.min_q(next_obs, next_a) - next_logp.clone().mul_scalar(alpha);
-        let reward = self
-            .tensor(&b.reward, n, 1, &inner)
-            .mul_scalar(self.cfg.reward_scale);
-        let not_done = self.tensor(&b.terminal, n, 1, &inner).neg().add_scalar(1.0);
-        let y = reward + not_done * next_q.mul_scalar(self.cfg.discount);
-
-        let obs = self.tensor(&b.obs, n, d, &dev);
-        let act = self.tensor(&b.act, n, a, &dev);
-        let (q1, q2) = self.critic.forward(obs.clone(), act);
-        let q_mean = q1.clone().mean().into_scalar::<f32>() as f64;
-        let critic_loss = (q1 - y.clone()).square().mean() + (q2 - y).square().mean();
-        let critic_loss_value = critic_loss.clone().into_scalar::<f32>() as f64;
-        let mut grads = critic_loss.backward();
-        self.critic = self
-            .critic_opt
-            .step(self.cfg.learning_rate, self.critic.clone(), &mut grads);
-
-        // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
-        let (mean, raw) = self.actor.forward(obs.clone());
-        let eps = self.noise(n, &dev);
-        let log_std = bound_log_std(raw, self.cfg.log_std_min, self.cfg.log_std_max);
-        let (pi_a, logp) = tanh_gaussian_sample(mean.clone(), log_std, eps);
-        let q_pi = self.critic.clone().no_grad().min_q(obs, pi_a);
-        let pre_squash: Vec<f32> = b.reference.iter().map(|&q| pre_squash(q)).collect();
-        let reference = self.tensor(&pre_squash, n, a, &dev);
-        // Compared before the squash: mu against atanh(q). On tanh(mu) the gradient vanishes once
-        // the mean saturates, and a saturated policy (joints pinned at their limits) never returns.
-        let smoothing = (mean - reference).square().sum_dim(1).mean();
-        let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean()
-            + smoothing.clone().mul_scalar(self.cfg.smoothing);
-        let actor_loss_value = actor_loss.clone().into_scalar::<f32>() as f64;
-        let mut grads = actor_loss.backward();
-        self.actor = self
-            .actor_opt
-            .step(self.cfg.learning_rate, self.actor.clone(), &mut grads);
-        let mean_logp = logp.mean().into_scalar::<f32>() as f64;
-        self.finish_update(mean_logp, Followed::NotYet);
-        self.target = unflatten(self.target.clone(), &self.target_params);
-        UpdateStats {
-            critic_loss: critic_loss_value,
-            actor_loss: actor_loss_value,
-            smoothing_loss: smoothing.into_scalar::<f32>() as f64,
-            alpha,
-            entropy: -mean_logp,
-            q_mean,
-        }
-    }
 }
 
 /// Whether an update's optimiser steps moved the target critics and the averaged actor.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Followed {
+pub(crate) enum Followed {
     NotYet,
     InTheStep,
 }
@@ -753,15 +504,13 @@ impl Sac {
     /// Temperature, target critics, the averaged actor and the counter: the end of an update.
     /// The target critics and the averaged actor follow the new parameters here unless the
     /// optimiser steps did so already.
-    fn finish_update(&mut self, mean_logp: f64, followed: Followed) {
-        self.deployed = None;
+    pub(crate) fn finish_update(&mut self, mean_logp: f64, followed: Followed) {
         let follow_here = followed == Followed::NotYet;
         if self.cfg.policy_average > 0.0 {
-            let online = self.actor_opt.params();
             if self.averaged.is_empty() {
-                self.averaged = online.to_vec();
+                self.averaged = self.actor.clone();
             } else if follow_here {
-                polyak(&mut self.averaged, online, self.cfg.policy_average);
+                polyak(&mut self.averaged, &self.actor, self.cfg.policy_average);
             }
         }
         // Temperature: minimise -log_alpha (log pi + target entropy); gradient is -(mean log pi + H).
@@ -770,34 +519,20 @@ impl Sac {
             let grad = -(mean_logp + target_entropy);
             self.log_alpha -= self.alpha_opt.step(self.cfg.learning_rate, grad);
         }
-        if self.target_params.is_empty() {
-            self.target_params = flatten(&self.target);
-        }
         if follow_here {
-            polyak(
-                &mut self.target_params,
-                self.critic_opt.params(),
-                self.cfg.tau,
-            );
+            polyak(&mut self.target, &self.critic, self.cfg.tau);
         }
         self.updates += 1;
     }
 
-    /// Standard normal draws in the order [`Sac::noise`] makes them.
-    fn noise_into(rng: &mut ChaCha8Rng, out: &mut Vec<f32>, len: usize) {
+    /// `len` standard normal draws from `rng`, in order.
+    pub(crate) fn noise_into(rng: &mut ChaCha8Rng, out: &mut Vec<f32>, len: usize) {
         out.clear();
         out.extend((0..len).map(|_| -> f32 { StandardNormal.sample(rng) }));
     }
 
     fn hand_written_update(&mut self, b: &Batch) -> UpdateStats {
         let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
-        let (actor, critic) = (&self.actor, &self.critic);
-        self.actor_opt.hold_params(|| flatten(actor));
-        self.critic_opt.hold_params(|| flatten(critic));
-        if self.target_params.is_empty() {
-            self.target_params = flatten(&self.target);
-        }
-        self.stale = true;
         let alpha = self.alpha() as f32;
         let bounds = (self.cfg.log_std_min as f32, self.cfg.log_std_max as f32);
         let (al, cl) = (&self.actor_layout, &self.critic_layout);
@@ -807,7 +542,7 @@ impl Sac {
 
         // Critic target: y = r + gamma (1 - terminal) (min Q'(s', a') - alpha log pi(a'|s')).
         Self::noise_into(&mut self.rng, &mut w.eps, n * a);
-        kernel::forward(al, self.actor_opt.params(), n, &mut w.actor, |x| {
+        kernel::forward(al, &self.actor, n, &mut w.actor, |x| {
             x.copy_from_slice(&b.next_obs)
         });
         w.pi_a.resize(n * a, 0.0);
@@ -815,7 +550,7 @@ impl Sac {
         let out = &w.actor.output;
         kernel::squash_batch(out, &w.eps, bounds, &mut w.pi_a, &mut w.logp, None);
         let (q1, q2) = (&mut w.q1, &mut w.q2);
-        forward_twins(cl, &self.target_params, q1, q2, &b.next_obs, &w.pi_a, d, a);
+        forward_twins(cl, &self.target, q1, q2, &b.next_obs, &w.pi_a, d, a);
         let (scale, discount) = (self.cfg.reward_scale as f32, self.cfg.discount as f32);
         w.y.clear();
         w.y.extend((0..n).map(|r| {
@@ -824,7 +559,7 @@ impl Sac {
         }));
 
         // Critics: mean (Q1 - y)^2 + mean (Q2 - y)^2.
-        let params = self.critic_opt.params();
+        let params = &self.critic;
         forward_twins(cl, params, &mut w.q1, &mut w.q2, &b.obs, &b.act, d, a);
         let q_mean = w.q1.output.iter().map(|&q| q as f64).sum::<f64>() / n as f64;
         let mut critic_loss = 0.0f64;
@@ -860,13 +595,14 @@ impl Sac {
             ));
             return UpdateStats::default();
         }
-        let target = Some((&mut self.target_params[..], self.cfg.tau));
+        let target = Some((&mut self.target[..], self.cfg.tau));
+        let lr = self.cfg.learning_rate;
         self.critic_opt
-            .step_flat(self.cfg.learning_rate, &w.critic_grads, target);
+            .step(lr, &mut self.critic, &w.critic_grads, target);
 
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         Self::noise_into(&mut self.rng, &mut w.eps, n * a);
-        kernel::forward(al, self.actor_opt.params(), n, &mut w.actor, |x| {
+        kernel::forward(al, &self.actor, n, &mut w.actor, |x| {
             x.copy_from_slice(&b.obs)
         });
         for v in [&mut w.std, &mut w.tanh_raw] {
@@ -875,7 +611,7 @@ impl Sac {
         let keep = Some((&mut w.std[..], &mut w.tanh_raw[..]));
         let out = &w.actor.output;
         kernel::squash_batch(out, &w.eps, bounds, &mut w.pi_a, &mut w.logp, keep);
-        let params = self.critic_opt.params();
+        let params = &self.critic;
         forward_twins(cl, params, &mut w.q1, &mut w.q2, &b.obs, &w.pi_a, d, a);
         // d(-mean min Q)/dQ: -1/n into the smaller twin of each row.
         w.q_min.clear();
@@ -919,7 +655,7 @@ impl Sac {
         w.actor_grads.resize(al.len(), 0.0);
         kernel::backward(
             al,
-            self.actor_opt.params(),
+            &self.actor,
             &w.actor,
             &mut w.grad_out,
             Some(&mut w.actor_grads),
@@ -938,7 +674,7 @@ impl Sac {
         let averaged =
             (average > 0.0 && !self.averaged.is_empty()).then(|| (&mut self.averaged[..], average));
         self.actor_opt
-            .step_flat(self.cfg.learning_rate, &w.actor_grads, averaged);
+            .step(lr, &mut self.actor, &w.actor_grads, averaged);
         let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
         self.finish_update(mean_logp, Followed::InTheStep);
         UpdateStats {

@@ -109,6 +109,14 @@ fn mismatched_and_corrupt_checkpoints_are_refused() {
         }
         other => panic!("expected a mismatch, got {:?}", other.err()),
     }
+    // A checkpoint of an older getup (its networks as burn records) is named as such.
+    std::fs::rename(dir.join("critic.safetensors"), dir.join("critic.bpk")).unwrap();
+    match learner(1).resume(&dir) {
+        Err(CheckpointError::Mismatch { message, .. }) => {
+            assert!(message.contains("older getup"), "{message}")
+        }
+        other => panic!("expected an older checkpoint, got {:?}", other.err()),
+    }
     std::fs::write(dir.join("actor.safetensors"), b"not a tensor file").unwrap();
     match Policy::load(&dir, Some((4, 2))) {
         Err(CheckpointError::Corrupt { path, .. }) => assert!(path.ends_with("actor.safetensors")),

@@ -2,7 +2,7 @@
 
 use getup_rl::Env;
 use getup_rl::toy::PointMass;
-use getup_rl::{Learner, LearnerConfig, SacConfig, evaluate, evaluate_many};
+use getup_rl::{Learner, LearnerConfig, SacConfig, run_episodes};
 
 #[test]
 fn sac_learns_to_hold_a_point_mass_at_the_origin() {
@@ -23,34 +23,31 @@ fn sac_learns_to_hold_a_point_mass_at_the_origin() {
     };
     let envs = (0..4).map(|_| PointMass::new()).collect();
     let mut learner = Learner::new(cfg, sac, envs);
-    // Before learning: the mean action of an untrained policy.
-    let mut env = PointMass::new();
-    let score = |learner: &mut Learner<PointMass>, env: &mut PointMass| {
-        (0..10u64)
-            .map(|s| {
-                evaluate(
-                    env,
-                    &mut learner.sac,
-                    &learner.normalizer,
-                    |e: &mut PointMass, o: &mut [f32]| e.reset(10_000 + s, o),
-                )
-                .0
-            })
-            .sum::<f64>()
-            / 10.0
+    // The deterministic policy (the deployed actor, on normalised observations), its mean
+    // return over ten seeded episodes, run in parallel as the trainer's validation runs them.
+    let score = |learner: &Learner<PointMass>| {
+        let (sampler, normalizer) = (learner.sac.deployed_sampler(), &learner.normalizer);
+        let policy = || {
+            let mut actor = sampler.clone();
+            move |o: &[f32]| {
+                let mut x = o.to_vec();
+                normalizer.apply(&mut x);
+                actor.act(&x, 1, true)
+            }
+        };
+        let mut envs: Vec<_> = (0..10).map(|_| PointMass::new()).collect();
+        let ended = run_episodes(
+            &mut envs,
+            &policy,
+            |i, e, o| e.reset(10_000 + i as u64, o),
+            |_, e| (e.episode_return, e.steps),
+        );
+        assert!(ended.iter().all(|r| r.1 == PointMass::HORIZON));
+        ended.iter().map(|r| r.0).sum::<f64>() / 10.0
     };
-    let before = score(&mut learner, &mut env);
+    let before = score(&learner);
     learner.run(12_000);
-    let after = score(&mut learner, &mut env);
-    // The parallel rollouts the trainer uses give the same results, in order, as one at a time.
-    let mut envs: Vec<_> = (0..10).map(|_| PointMass::new()).collect();
-    let sampler = learner.sac.deployed_sampler();
-    let parallel = evaluate_many(&mut envs, &sampler, &learner.normalizer, |i, e, o| {
-        e.reset(10_000 + i as u64, o)
-    });
-    let parallel_mean = parallel.iter().map(|r| r.0).sum::<f64>() / 10.0;
-    assert_eq!(parallel_mean, after);
-    assert!(parallel.iter().all(|r| r.2 == PointMass::HORIZON));
+    let after = score(&learner);
     // Optimal play scores ~40 of 50; random drifting scores far less.
     assert!(
         after > 25.0 && after > before + 10.0,

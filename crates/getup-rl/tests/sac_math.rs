@@ -1,17 +1,35 @@
-//! The math of SAC, checked against independent references.
+//! The math of SAC, checked against independent references (the hand-written update against
+//! burn's autodiff: `getup_rl::reference`'s tests).
 
-use burn::prelude::*;
-use burn::tensor::TensorData;
-use getup_rl::nets::Critic;
-use getup_rl::sac::{soft_update, tanh_gaussian_sample};
+use getup_rl::fused::polyak;
+use getup_rl::kernel::squash_batch;
 use getup_rl::{Batch, Entropy, Sac, SacConfig};
 
-fn t(v: &[f32], rows: usize, cols: usize) -> Tensor<2> {
-    Tensor::from_data(TensorData::new(v.to_vec(), [rows, cols]), &Device::flex())
+/// The log-std bounds of the tests' squash (SacConfig's defaults).
+const BOUNDS: (f32, f32) = (-5.0, 2.0);
+
+/// The kernel's tanh-Gaussian on one row: means, log-stds (inside [`BOUNDS`]) and noises, one
+/// per dimension; returns (actions, log pi of the row).
+fn squash(mean: &[f32], log_std: &[f32], eps: &[f32]) -> (Vec<f32>, f32) {
+    let (lo, hi) = (BOUNDS.0 as f64, BOUNDS.1 as f64);
+    // The raw output whose bounded log-std is `log_std`: (tanh(raw) + 1) (hi - lo) / 2 + lo.
+    let raw = log_std
+        .iter()
+        .map(|&l| ((l as f64 - lo) / (0.5 * (hi - lo)) - 1.0).atanh() as f32);
+    let out: Vec<f32> = mean.iter().copied().chain(raw).collect();
+    let (mut action, mut logp) = (vec![0.0; mean.len()], vec![0.0; 1]);
+    squash_batch(&out, eps, BOUNDS, &mut action, &mut logp, None);
+    (action, logp[0])
 }
 
-fn vals(x: Tensor<2>) -> Vec<f32> {
-    x.into_data().try_to_vec::<f32>().unwrap()
+/// Many rows of one dimension at once: (actions, log pi per row).
+fn squash_rows(mean: f32, log_std: f32, eps: &[f32]) -> (Vec<f32>, Vec<f32>) {
+    let (lo, hi) = (BOUNDS.0 as f64, BOUNDS.1 as f64);
+    let raw = ((log_std as f64 - lo) / (0.5 * (hi - lo)) - 1.0).atanh() as f32;
+    let out: Vec<f32> = eps.iter().flat_map(|_| [mean, raw]).collect();
+    let (mut action, mut logp) = (vec![0.0; eps.len()], vec![0.0; eps.len()]);
+    squash_batch(&out, eps, BOUNDS, &mut action, &mut logp, None);
+    (action, logp)
 }
 
 /// log-density of a = tanh(u), u ~ N(mu, sigma^2), by change of variables with a numerical
@@ -34,24 +52,20 @@ fn tanh_gaussian_log_prob_matches_numerical_reference() {
         (2.0, -1.5, 0.8),
     ];
     for &(mu, log_std, eps) in &cases {
-        let (a, logp) = tanh_gaussian_sample(t(&[mu], 1, 1), t(&[log_std], 1, 1), t(&[eps], 1, 1));
-        let a = vals(a)[0] as f64;
+        let (a, logp) = squash(&[mu], &[log_std], &[eps]);
+        let a = a[0] as f64;
+        assert!((a - ((mu + log_std.exp() * eps) as f64).tanh()).abs() < 1e-5);
         let want = reference_logp(a, mu as f64, (log_std as f64).exp());
-        let got = vals(logp)[0] as f64;
         assert!(
-            (got - want).abs() < 1e-3,
-            "mu {mu} log_std {log_std} eps {eps}: {got} vs {want}"
+            (logp as f64 - want).abs() < 1e-3,
+            "mu {mu} log_std {log_std} eps {eps}: {logp} vs {want}"
         );
     }
     // Two dimensions: log-probs add.
-    let (_, lp2) = tanh_gaussian_sample(
-        t(&[0.5, 2.0], 1, 2),
-        t(&[-0.7, -1.5], 1, 2),
-        t(&[1.2, 0.8], 1, 2),
-    );
-    let (_, la) = tanh_gaussian_sample(t(&[0.5], 1, 1), t(&[-0.7], 1, 1), t(&[1.2], 1, 1));
-    let (_, lb) = tanh_gaussian_sample(t(&[2.0], 1, 1), t(&[-1.5], 1, 1), t(&[0.8], 1, 1));
-    assert!((vals(lp2)[0] - vals(la)[0] - vals(lb)[0]).abs() < 1e-5);
+    let (_, lp2) = squash(&[0.5, 2.0], &[-0.7, -1.5], &[1.2, 0.8]);
+    let (_, la) = squash(&[0.5], &[-0.7], &[1.2]);
+    let (_, lb) = squash(&[2.0], &[-1.5], &[0.8]);
+    assert!((lp2 - la - lb).abs() < 1e-5);
 }
 
 #[test]
@@ -69,12 +83,8 @@ fn tanh_gaussian_density_integrates_to_one() {
         eps.push(((mid.atanh() - mu) / sigma) as f32);
         da.push(a1 - a0);
     }
-    let (_, logp) = tanh_gaussian_sample(
-        t(&vec![mu as f32; n], n, 1),
-        t(&vec![log_std as f32; n], n, 1),
-        t(&eps, n, 1),
-    );
-    let total: f64 = vals(logp)
+    let (_, logp) = squash_rows(mu as f32, log_std as f32, &eps);
+    let total: f64 = logp
         .iter()
         .zip(&da)
         .map(|(l, d)| (*l as f64).exp() * d)
@@ -83,51 +93,18 @@ fn tanh_gaussian_density_integrates_to_one() {
 }
 
 #[test]
-fn twin_q_minimum_is_elementwise() {
-    let c = Critic::new(3, 2, &[8], &Device::flex());
-    let obs = t(&[0.1, -0.2, 0.3, 1.0, 0.5, -0.5], 2, 3);
-    let act = t(&[0.2, -0.1, 0.9, 0.4], 2, 2);
-    let (q1, q2) = c.forward(obs.clone(), act.clone());
-    let m = vals(c.min_q(obs, act));
-    for ((a, b), m) in vals(q1).iter().zip(vals(q2)).zip(m) {
-        assert_eq!(m, a.min(b));
-    }
-}
-
-#[test]
 fn soft_update_moves_target_by_tau() {
-    let dev = Device::flex();
-    let online = Critic::new(3, 1, &[4], &dev);
-    let target = Critic::new(3, 1, &[4], &dev);
-    let x = t(&[0.3, -0.1, 0.8, 0.5], 1, 4);
-    let get = |c: &Critic| {
-        let (q1, _) = c.forward(x.clone().narrow(1, 0, 3), x.clone().narrow(1, 3, 1));
-        vals(q1)[0]
+    let online = [0.3f32, -1.0, 2.5, 0.0];
+    let target = [1.0f32, 1.0, -1.0, 4.0];
+    let mixed = |tau: f64| {
+        let mut t = target;
+        polyak(&mut t, &online, tau);
+        t
     };
-    // tau = 1 copies the online network; tau = 0 keeps the target.
-    assert_eq!(
-        get(&soft_update(target.clone(), &online, 1.0)),
-        get(&online)
-    );
-    assert_eq!(
-        get(&soft_update(target.clone(), &online, 0.0)),
-        get(&target)
-    );
-    // Parameters are averaged: check on the records (weights), tau = 0.25.
-    let mixed = soft_update(target.clone(), &online, 0.25);
-    let flat = |c: &Critic| {
-        let mut all = Vec::new();
-        struct V<'a>(&'a mut Vec<f32>);
-        impl burn::module::ModuleVisitor for V<'_> {
-            fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<Tensor<D>>) {
-                self.0
-                    .extend(p.val().into_data().try_to_vec::<f32>().unwrap());
-            }
-        }
-        c.visit(&mut V(&mut all));
-        all
-    };
-    for ((m, o), g) in flat(&mixed).iter().zip(flat(&online)).zip(flat(&target)) {
+    // tau = 1 copies the online network; tau = 0 keeps the target; else the weighted mean.
+    assert_eq!(mixed(1.0), online);
+    assert_eq!(mixed(0.0), target);
+    for ((m, o), g) in mixed(0.25).iter().zip(online).zip(target) {
         assert!((m - (0.25 * o + 0.75 * g)).abs() < 1e-6);
     }
 }
@@ -226,7 +203,6 @@ fn same_seed_same_updates() {
 
 #[test]
 fn policy_average_is_an_ema_of_the_actor_and_leaves_learning_unchanged() {
-    use getup_rl::fused::flatten;
     let cfg = |policy_average| SacConfig {
         hidden: vec![16],
         learning_rate: 1e-2,
@@ -239,7 +215,7 @@ fn policy_average_is_an_ema_of_the_actor_and_leaves_learning_unchanged() {
     for _ in 0..4 {
         let (up, ua) = (plain.update(&b), averaged.update(&b));
         assert_eq!(up.actor_loss, ua.actor_loss, "averaging changed learning");
-        let online = flatten(&averaged.actor());
+        let online = averaged.actor_params().to_vec();
         if expected.is_empty() {
             expected = online;
         } else {
@@ -248,87 +224,16 @@ fn policy_average_is_an_ema_of_the_actor_and_leaves_learning_unchanged() {
             }
         }
     }
-    let deployed = flatten(&averaged.deployed_actor());
+    let deployed = averaged.deployed_params().to_vec();
     for (d, e) in deployed.iter().zip(&expected) {
         assert!((d - e).abs() < 1e-6, "{d} vs {e}");
     }
     // Off, the deployed actor is the online one; on, they differ after several steps.
-    assert_eq!(flatten(&plain.deployed_actor()), flatten(&plain.actor()));
-    assert_ne!(deployed, flatten(&averaged.actor()));
+    assert_eq!(plain.deployed_params(), plain.actor_params());
+    assert_ne!(deployed, averaged.actor_params());
     // Deterministic actions come from the deployed actor.
     let obs = [0.1f32, -0.3, 0.2];
     assert_ne!(plain.act(&obs, 1, true), averaged.act(&obs, 1, true));
-}
-
-#[test]
-fn hand_written_update_matches_autodiff() {
-    use getup_rl::fused::flatten;
-    // Non-zero references and terminals, a smoothing weight large enough to matter, and a
-    // learning rate that moves the networks visibly, so every gradient term shows.
-    let cfg = SacConfig {
-        hidden: vec![32, 24],
-        learning_rate: 3e-3,
-        smoothing: 0.1,
-        policy_average: 0.2,
-        ..Default::default()
-    };
-    let (d, a, n) = (5, 3, 48);
-    let mut b = batch(n, d, a);
-    b.terminal = (0..n).map(|i| (i % 5 == 0) as u8 as f32).collect();
-    b.reference = (0..n * a)
-        .map(|i| ((i * 11 % 19) as f32 / 10.0) - 0.9)
-        .collect();
-    let (mut fast, mut reference) = (Sac::new(cfg.clone(), d, a, 3), Sac::new(cfg, d, a, 3));
-    let close = |x: &[f32], y: &[f32], what: &str| {
-        let scale = y.iter().map(|v| v.abs()).fold(0.0f32, f32::max);
-        for (i, (p, q)) in x.iter().zip(y).enumerate() {
-            assert!(
-                (p - q).abs() <= 1e-4 * scale.max(1.0),
-                "{what}[{i}]: {p} vs {q}"
-            );
-        }
-    };
-    let before = flatten(&reference.actor());
-    for step in 0..6 {
-        let (f, r) = (fast.update(&b), reference.update_autodiff(&b));
-        for (x, y, what) in [
-            (f.critic_loss, r.critic_loss, "critic loss"),
-            (f.actor_loss, r.actor_loss, "actor loss"),
-            (f.smoothing_loss, r.smoothing_loss, "smoothing loss"),
-            (f.entropy, r.entropy, "entropy"),
-            (f.q_mean, r.q_mean, "mean Q"),
-            (f.alpha, r.alpha, "alpha"),
-        ] {
-            assert!(
-                (x - y).abs() <= 1e-4 * y.abs().max(1.0),
-                "step {step} {what}: {x} vs {y}"
-            );
-        }
-        for (x, y, what) in [
-            (flatten(&fast.actor()), flatten(&reference.actor()), "actor"),
-            (
-                flatten(&fast.critic()),
-                flatten(&reference.critic()),
-                "critic",
-            ),
-            (
-                flatten(&fast.target()),
-                flatten(&reference.target()),
-                "target",
-            ),
-        ] {
-            close(&x, &y, what);
-        }
-    }
-    close(
-        &flatten(&fast.deployed_actor()),
-        &flatten(&reference.deployed_actor()),
-        "average",
-    );
-    assert_ne!(before, flatten(&fast.actor()), "the actor moved");
-    // The two can be mixed: an autodiff update after hand-written ones starts from their state.
-    let (f, r) = (fast.update_autodiff(&b), reference.update(&b));
-    assert!((f.actor_loss - r.actor_loss).abs() <= 1e-4 * r.actor_loss.abs().max(1.0));
 }
 
 #[test]
@@ -365,9 +270,9 @@ fn a_non_finite_loss_stops_the_updates_before_any_parameter_changes() {
     sac.update(&good);
     assert!(sac.fault().is_none());
     let params = |s: &Sac| {
-        let mut p = getup_rl::fused::flatten(&s.actor());
-        p.extend(getup_rl::fused::flatten(&s.critic()));
-        p.extend(getup_rl::fused::flatten(&s.target()));
+        let mut p = s.actor_params().to_vec();
+        p.extend(s.critic_params());
+        p.extend(s.target_params());
         p
     };
     let before = (params(&sac), sac.alpha(), sac.updates);

@@ -6,7 +6,7 @@ use crate::TaskConfig;
 use crate::env::FallRecovery;
 use crate::init::InitMode;
 use crate::protocol::{VALIDATION_SEED_BASE, eval_task};
-use getup_env::{Env, run_episode};
+use getup_env::{Env, run_episodes};
 use getup_sim::Robot;
 use std::sync::Arc;
 
@@ -179,26 +179,17 @@ fn calls_for_confirmation(score: Option<f64>, best: Option<f64>) -> bool {
     score.is_some_and(|s| s > 0.0 && best.is_none_or(|b| s >= b))
 }
 
-/// One rollout per environment, in parallel (a rayon task each), in environment order.
+/// One rollout per environment, in parallel, in environment order.
 fn rollouts<P: FnMut(&[f32]) -> Vec<f32>>(
     envs: &mut [FallRecovery],
     policy: &(impl Fn() -> P + Sync),
     start: impl Fn(usize, &mut FallRecovery, &mut [f32]) + Sync,
 ) -> Vec<Ended> {
-    use rayon::prelude::*;
-    envs.par_iter_mut()
-        .enumerate()
-        .map(|(i, env)| {
-            let mut obs = vec![0.0f32; env.obs_dim()];
-            start(i, env, &mut obs);
-            let e = run_episode(env, &mut obs, policy(), |_, _, _| true);
-            Ended {
-                episode_return: e.episode_return,
-                stood: e.succeeded(),
-                on_all_feet: e.succeeded() && env.stance_held(),
-            }
-        })
-        .collect()
+    run_episodes(envs, policy, start, |env, e| Ended {
+        episode_return: e.episode_return,
+        stood: e.succeeded(),
+        on_all_feet: e.succeeded() && env.stance_held(),
+    })
 }
 
 #[cfg(test)]

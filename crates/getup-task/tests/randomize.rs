@@ -112,7 +112,7 @@ fn friction_motor_strength_and_gains_change_what_the_motors_and_the_ground_do() 
     let hold = |e: &mut FallRecovery| {
         let a = e.hold_action();
         let mut t = Vec::new();
-        e.step_with(&a, &mut vec![0.0f32; 45], |w| {
+        e.step_with(&a, &mut [0.0f32; 45], |w| {
             t.push(w.joint_torques().to_vec())
         });
         t[0].clone()

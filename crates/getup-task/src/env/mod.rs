@@ -17,6 +17,7 @@
 //! Reward: Table IV/V terms from the robot spec (see `reward`). Episode: 10 s, then truncated.
 
 use crate::action_map::JointActionMap;
+use crate::analysis::RunPeaks;
 use crate::config::SuccessTest;
 use crate::config::TaskConfig;
 use crate::filter::Butterworth;
@@ -131,6 +132,9 @@ pub struct FallRecovery {
     noise_rng: ChaCha8Rng,
     /// PD targets of the last physics steps, newest last (the physics-step latency).
     delayed_targets: VecDeque<Vec<f64>>,
+    /// Each joint's peaks at the PD rate while recorded (`getup analyze`), with a buffer for
+    /// the joint velocities.
+    motor_peaks: Option<(RunPeaks, Vec<f64>)>,
     /// The policy's previous targets (the policy-step latency).
     previous_commanded: Vec<f64>,
     /// Starts failed from, kept for replay (`TaskConfig::failed_start_replay`), oldest first.
@@ -244,6 +248,7 @@ impl FallRecovery {
             draw: None,
             noise_rng: ChaCha8Rng::seed_from_u64(0),
             delayed_targets: VecDeque::new(),
+            motor_peaks: None,
             previous_commanded: vec![0.0; n],
             push: None,
             failed_starts: VecDeque::new(),
@@ -353,6 +358,18 @@ impl FallRecovery {
         self.action_maps[joint].to_action(q)
     }
 
+    /// From now on, records each joint's peak |torque|, |velocity| and |power| over every
+    /// physics step (the PD rate), until [`Self::take_motor_peaks`].
+    pub fn record_motor_peaks(&mut self) {
+        let dof = self.act_dim();
+        self.motor_peaks = Some((RunPeaks::new(dof), vec![0.0; dof]));
+    }
+
+    /// The peaks recorded since [`Self::record_motor_peaks`]; recording stops.
+    pub fn take_motor_peaks(&mut self) -> Option<RunPeaks> {
+        self.motor_peaks.take().map(|(peaks, _)| peaks)
+    }
+
     /// [`Env::step`], calling `each_physics_step` with the world after every physics step (for
     /// recording peak torques and velocities at the PD rate).
     pub fn step_with(
@@ -432,6 +449,10 @@ impl FallRecovery {
                 };
             }
             each_physics_step(&self.world);
+            if let Some((peaks, velocity)) = &mut self.motor_peaks {
+                self.world.joint_velocities(velocity);
+                peaks.record(self.world.joint_torques(), velocity);
+            }
             self.observe_raw();
             self.state_filter.apply(&self.raw, &mut self.filtered);
         }
