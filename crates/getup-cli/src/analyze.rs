@@ -2,8 +2,9 @@
 //! each body segment, orientation error and base height with the three phases marked, and the
 //! hardware feasibility of joint torques, velocities and powers over several runs.
 
+use crate::analysis_charts::{feasibility_chart, phase_chart};
 use crate::eval::{EVAL_SEED_BASE, PolicyEnv, policy_env};
-use crate::plot::{feasibility_chart, phase_chart, timeline};
+use crate::plot::timeline;
 use anyhow::{Context, Result};
 use getup_rl::{Env, Policy, run_episode};
 use getup_task::analysis::{

@@ -9,6 +9,7 @@ use getup_task::TaskConfig;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+mod analysis_charts;
 mod analyze;
 mod args;
 mod bench;
@@ -28,9 +29,13 @@ mod run_config;
 mod run_folder;
 mod run_plots;
 mod settings;
+mod signals;
 mod soak;
+mod throughput;
 mod train;
 mod train_report;
+#[cfg(feature = "render")]
+mod video;
 #[cfg(feature = "viewer")]
 mod view;
 
@@ -54,7 +59,7 @@ fn main() -> std::process::ExitCode {
     match run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            if let Some(stopped) = e.downcast_ref::<train::Stopped>() {
+            if let Some(stopped) = e.downcast_ref::<signals::Stopped>() {
                 eprintln!("{stopped}");
                 return std::process::ExitCode::from((128 + stopped.signal) as u8);
             }
