@@ -21,7 +21,9 @@ pub struct TrainConfig {
     /// Deterministic rollouts from this many seeded random falls after every episode, to choose
     /// `best/` by (beyond the paper; 0: by the test rollout alone). One test start picked
     /// policies that stood from it but less often from random falls: B1's best test rollout
-    /// stood up from 46 of 60 falls, the run's last policy from 53.
+    /// stood up from 46 of 60 falls, the run's last policy from 53. The default is
+    /// [`crate::settings::code_defaults`]'s; absent from a run folder's file, it is a run from
+    /// before validation existed, so off.
     #[serde(default)]
     pub validation_falls: usize,
     /// This many more seeded random falls (seeds of their own) for a policy whose validation

@@ -35,7 +35,10 @@ pub struct LearnerConfig {
     pub seed: u64,
     /// Batch steps of all environments per collection round.
     pub round_steps: usize,
-    /// Collect on another thread while learning (same results, less wall-clock).
+    /// Collect on another thread while learning (same results, less wall-clock). An internal,
+    /// not a setting: not written to files (older ones that hold it still read); off only in
+    /// the test that checks the overlapped run is the serial one.
+    #[serde(skip_serializing)]
     pub overlap: bool,
 }
 

@@ -51,12 +51,18 @@ pub struct TaskConfig {
     /// with the legs up); half-random starts meet such a fall once. 0 (the paper): off. Training
     /// checkpoints keep the pools.
     pub failed_start_replay: f64,
-    pub failed_start_pool: usize,
-    pub failed_start_tries: usize,
+    /// Internals, no longer settings (the pool of [`crate::env::FAILED_START_POOL`] starts, at
+    /// most [`crate::env::FAILED_START_TRIES`] replays each): older files that hold the fixed
+    /// value still read, another value is refused by name.
+    #[serde(skip_serializing)]
+    pub failed_start_pool: Option<usize>,
+    #[serde(skip_serializing)]
+    pub failed_start_tries: Option<usize>,
     /// RSI starts settle this long before the episode (0 in training: "dropped above the ground").
     pub rsi_settle_seconds: f64,
-    /// RSI: give up looking for a pose free of self-collision after this many tries.
-    pub rsi_max_tries: usize,
+    /// No longer a setting ([`crate::env::RSI_MAX_TRIES`]), read from older files as above.
+    #[serde(skip_serializing)]
+    pub rsi_max_tries: Option<usize>,
     /// The key posture the zero action maps onto. The action still spans each joint's whole
     /// range (III.C: "re-scaled to the limits of each joint"), linearly on either side of this
     /// centre, so an untrained policy commands roughly this posture instead of the middle of
@@ -119,10 +125,10 @@ impl Default for TaskConfig {
             ksi_joint_jitter: 0.0,
             ksi_edge_blend: Retired::Inert,
             failed_start_replay: 0.0,
-            failed_start_pool: 32,
-            failed_start_tries: 3,
+            failed_start_pool: None,
+            failed_start_tries: None,
             rsi_settle_seconds: 0.0,
-            rsi_max_tries: 1000,
+            rsi_max_tries: None,
             action_center_posture: Some("standing".into()),
             action_center_slope: Retired::Inert,
             success_bonus: 0.0,
@@ -191,13 +197,25 @@ impl TaskConfig {
                 self.failed_start_replay
             ));
         }
-        if self.failed_start_replay > 0.0
-            && (self.failed_start_pool == 0 || self.failed_start_tries == 0)
-        {
-            return Err(
-                "failed_start_pool and failed_start_tries must be >= 1 with failed_start_replay on"
-                    .into(),
-            );
+        use crate::env::{FAILED_START_POOL, FAILED_START_TRIES, RSI_MAX_TRIES};
+        for (name, held, fixed) in [
+            (
+                "failed_start_pool",
+                self.failed_start_pool,
+                FAILED_START_POOL,
+            ),
+            (
+                "failed_start_tries",
+                self.failed_start_tries,
+                FAILED_START_TRIES,
+            ),
+            ("rsi_max_tries", self.rsi_max_tries, RSI_MAX_TRIES),
+        ] {
+            if held.is_some_and(|v| v != fixed) {
+                return Err(format!(
+                    "`{name}` is no longer a setting (fixed at {fixed}); delete it from the file"
+                ));
+            }
         }
         self.randomize.check()?;
         self.assist.check()?;
@@ -205,5 +223,31 @@ impl TaskConfig {
             return Err("episode_seconds must be > 0".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn former_internal_settings_read_at_their_fixed_value_only() {
+        // A config of an older getup wrote them all, at the values the code now fixes.
+        let old = "failed_start_pool = 32\nfailed_start_tries = 3\nrsi_max_tries = 1000\n";
+        let cfg: TaskConfig = toml::from_str(old).unwrap();
+        assert!(cfg.check().is_ok());
+        assert!(!toml::to_string(&cfg).unwrap().contains("rsi_max_tries"));
+        for (key, value) in [
+            ("failed_start_pool", 8),
+            ("failed_start_tries", 1),
+            ("rsi_max_tries", 50),
+        ] {
+            let cfg: TaskConfig = toml::from_str(&format!("{key} = {value}")).unwrap();
+            let err = cfg.check().unwrap_err();
+            assert!(
+                err.contains(key) && err.contains("no longer a setting"),
+                "{err}"
+            );
+        }
     }
 }

@@ -345,7 +345,6 @@ fn key_posture_starts_jitter_by_seed_only_when_asked() {
 fn failed_starts_are_replayed_exactly_until_stood_from_or_out_of_tries() {
     let task = |replay: f64| TaskConfig {
         failed_start_replay: replay,
-        failed_start_tries: 2,
         episode_seconds: 0.4,
         ..TaskConfig::default()
     };
@@ -368,13 +367,15 @@ fn failed_starts_are_replayed_exactly_until_stood_from_or_out_of_tries() {
     assert_eq!(e.start_posture(), None);
     hold(&mut e, steps, &mut obs);
     assert_eq!(e.world().integration_state(), first_end);
-    // Failed again: back in the pool for its second and last replay, then gone.
-    assert_eq!(e.failed_starts_kept(), 1);
-    e.reset(3, &mut obs);
-    assert_eq!(e.start_replays(), 2);
-    hold(&mut e, steps, &mut obs);
+    // Failed again: back in the pool for its next replays up to the last, then gone.
+    for replay in 2..=getup_task::env::FAILED_START_TRIES {
+        assert_eq!(e.failed_starts_kept(), 1);
+        e.reset(1 + replay as u64, &mut obs);
+        assert_eq!(e.start_replays(), replay);
+        hold(&mut e, steps, &mut obs);
+    }
     assert_eq!(e.failed_starts_kept(), 0);
-    e.reset(4, &mut obs);
+    e.reset(40, &mut obs);
     assert_eq!(e.start_replays(), 0);
     assert_ne!(obs, first_obs);
 

@@ -36,6 +36,7 @@ use std::sync::Arc;
 mod observation;
 mod randomization;
 mod starts;
+pub use starts::{FAILED_START_POOL, FAILED_START_TRIES, RSI_MAX_TRIES};
 
 /// Starts `reset` draws before it gives up on a robot whose every start blows up.
 const MAX_START_DRAWS: usize = 100;

@@ -3,6 +3,13 @@
 
 use super::*;
 
+/// How many failed-from starts each environment keeps for a replay (oldest out first) ...
+pub const FAILED_START_POOL: usize = 32;
+/// ... and how often one start is replayed at most while it keeps failing.
+pub const FAILED_START_TRIES: usize = 3;
+/// RSI gives up looking for a pose free of self-collision after this many draws.
+pub const RSI_MAX_TRIES: usize = 1000;
+
 impl FallRecovery {
     /// Failed-from starts waiting for a replay (`TaskConfig::failed_start_replay`).
     pub fn failed_starts_kept(&self) -> usize {
@@ -17,7 +24,7 @@ impl FallRecovery {
     /// Puts back starts [`Self::kept_starts`] returned (resuming a run), within the pool's size.
     pub fn set_kept_starts(&mut self, starts: Vec<KeptStart>) {
         self.failed_starts = starts.into();
-        while self.failed_starts.len() > self.cfg.failed_start_pool {
+        while self.failed_starts.len() > FAILED_START_POOL {
             self.failed_starts.pop_front();
         }
     }
@@ -33,9 +40,9 @@ impl FallRecovery {
         let Some(start) = self.episode_start.take() else {
             return;
         };
-        if !stood && start.replays < self.cfg.failed_start_tries {
+        if !stood && start.replays < FAILED_START_TRIES {
             self.failed_starts.push_back(start);
-            while self.failed_starts.len() > self.cfg.failed_start_pool {
+            while self.failed_starts.len() > FAILED_START_POOL {
                 self.failed_starts.pop_front();
             }
         }
@@ -123,7 +130,7 @@ impl FallRecovery {
         let robot = self.world.robot.clone();
         let max_roll = robot.spec.initial_states.rsi_max_roll;
         let mut joints = vec![0.0; robot.dof()];
-        for _ in 0..self.cfg.rsi_max_tries {
+        for _ in 0..RSI_MAX_TRIES {
             let roll = rng.random_range(-max_roll..=max_roll);
             let pitch = rng.random_range(-self.cfg.rsi_max_pitch..=self.cfg.rsi_max_pitch);
             for (q, j) in joints.iter_mut().zip(&robot.joints) {
