@@ -1,8 +1,10 @@
 //! `getup experiment`: the KSI vs RSI comparison of IV.B (Fig. 5) and the KSI-A / KSI-B ablation:
 //! several seeds per initialisation, each a `getup train` run in its own folder, run by child
 //! processes a few at a time; runs resume where they stopped, and several `experiment`
-//! processes (even on other machines sharing the folder) split the runs between them by lock
-//! files. The curves are averaged per initialisation with a band of one standard deviation.
+//! processes sharing the folder split the runs between them by lock files. On a cluster,
+//! `--slurm` hands the matrix to Slurm instead (`slurm.rs`): a job array, one task per run, each
+//! task this command with `--run-index`, then a job with `--summary-only`. The curves are
+//! averaged per initialisation with a band of one standard deviation.
 
 use crate::eval::{EvalSetup, evaluate_policies, policy_dir};
 use crate::plot::{Band, band_chart};
@@ -39,16 +41,26 @@ pub struct ExperimentArgs {
     pub jobs: usize,
     #[arg(long)]
     pub out: PathBuf,
+    /// Train only the run at this place of the matrix (inits x seeds, in that order; 0-based),
+    /// resuming it if it has a checkpoint: what each Slurm array task runs.
+    #[arg(long, conflicts_with_all = ["summary_only", "slurm"])]
+    pub run_index: Option<usize>,
+    /// Train nothing: only the summary (summary.csv, curves.png, success.csv) of the runs in
+    /// --out: the Slurm job that follows the array.
+    #[arg(long, conflicts_with = "slurm")]
+    pub summary_only: bool,
+    #[command(flatten)]
+    pub slurm: crate::slurm::SlurmArgs,
 }
 
-struct Run {
-    init: InitMode,
-    seed: u64,
+pub(crate) struct Run {
+    pub(crate) init: InitMode,
+    pub(crate) seed: u64,
     dir: PathBuf,
 }
 
 impl Run {
-    fn name(init: &InitMode, seed: u64) -> String {
+    pub(crate) fn name(init: &InitMode, seed: u64) -> String {
         format!("{}-seed{seed}", init.to_string().replace(':', "-"))
     }
 
@@ -86,7 +98,8 @@ impl Run {
     }
 }
 
-pub fn experiment(args: &ExperimentArgs) -> Result<()> {
+/// The matrix: the training settings every run shares, and the runs, inits x seeds in order.
+fn plan(args: &ExperimentArgs) -> Result<(TrainConfig, Vec<Run>)> {
     if args.inits.is_empty() || args.seeds.is_empty() {
         bail!("give at least one --inits and one --seeds value");
     }
@@ -95,9 +108,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         Some(path) => crate::config_over(defaults, path)?,
         None => defaults,
     };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let runs: Vec<Run> = args
+    let runs = args
         .inits
         .iter()
         .flat_map(|init| {
@@ -108,7 +119,59 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
             })
         })
         .collect();
+    Ok((base, runs))
+}
+
+/// The `getup train` of one run: its settings written to `experiment.toml`, `--resume` when it
+/// has a checkpoint (a run that died before its first checkpoint starts over).
+fn train_command(
+    exe: &Path,
+    run: &Run,
+    base: &TrainConfig,
+    args: &ExperimentArgs,
+) -> Result<Command> {
+    let name = Run::name(&run.init, run.seed);
+    let mut cfg = base.clone();
+    cfg.robot = args.robot.clone();
+    cfg.init = run.init.clone();
+    cfg.seed = run.seed;
+    std::fs::create_dir_all(&run.dir)?;
+    let cfg_path = run.dir.join("experiment.toml");
+    std::fs::write(&cfg_path, toml::to_string_pretty(&cfg)?)?;
+    let mut cmd = Command::new(exe);
+    cmd.arg("train")
+        .arg("--config")
+        .arg(&cfg_path)
+        .arg("--out")
+        .arg(&run.dir)
+        .arg("--episodes")
+        .arg(args.episodes.to_string());
+    if run.dir.join("checkpoint").is_dir() {
+        cmd.arg("--resume");
+        println!("{name}: resuming at episode {}", run.episodes_done());
+    } else {
+        for f in ["curve.csv", "config.toml"] {
+            std::fs::remove_file(run.dir.join(f)).ok();
+        }
+        println!("{name}: training");
+    }
+    Ok(cmd)
+}
+
+pub fn experiment(args: &ExperimentArgs) -> Result<()> {
+    let (base, runs) = plan(args)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    if args.summary_only {
+        return summarise(args, &runs);
+    }
+    if args.slurm.slurm {
+        return crate::slurm::write_jobs(args, &runs);
+    }
     let exe = std::env::current_exe().context("locating the getup binary")?;
+    if let Some(i) = args.run_index {
+        return run_one(&exe, &runs, i, &base, args);
+    }
     let mut running: Vec<(usize, Child)> = Vec::new();
     let mut next = 0;
     loop {
@@ -146,33 +209,9 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
                 println!("{name}: another process is training it");
                 continue;
             }
-            let mut cfg = base.clone();
-            cfg.robot = args.robot.clone();
-            cfg.init = run.init.clone();
-            cfg.seed = run.seed;
-            let cfg_path = run.dir.join("experiment.toml");
-            std::fs::write(&cfg_path, toml::to_string_pretty(&cfg)?)?;
+            let mut cmd = train_command(&exe, run, &base, args)?;
             let log = std::fs::File::create(run.dir.join("train.log"))?;
-            let mut cmd = Command::new(&exe);
-            cmd.arg("train")
-                .arg("--config")
-                .arg(&cfg_path)
-                .arg("--out")
-                .arg(&run.dir)
-                .arg("--episodes")
-                .arg(args.episodes.to_string())
-                .stdout(log.try_clone()?)
-                .stderr(log);
-            if run.dir.join("checkpoint").is_dir() {
-                cmd.arg("--resume");
-                println!("{name}: resuming at episode {}", run.episodes_done());
-            } else {
-                // A run that died before its first checkpoint starts over.
-                for f in ["curve.csv", "config.toml"] {
-                    std::fs::remove_file(run.dir.join(f)).ok();
-                }
-                println!("{name}: training");
-            }
+            cmd.stdout(log.try_clone()?).stderr(log);
             running.push((i, cmd.spawn().context("starting getup train")?));
         }
         if running.is_empty() && next >= runs.len() {
@@ -181,6 +220,38 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         std::thread::sleep(std::time::Duration::from_millis(200));
     }
     summarise(args, &runs)
+}
+
+/// One run of the matrix in this process's place (`exec`, so that a scheduler's SIGTERM reaches
+/// `getup train`, which writes its checkpoint): a Slurm array task. Its log goes on after the
+/// log of an earlier attempt (a requeued task).
+fn run_one(
+    exe: &Path,
+    runs: &[Run],
+    i: usize,
+    base: &TrainConfig,
+    args: &ExperimentArgs,
+) -> Result<()> {
+    use std::os::unix::process::CommandExt;
+    let Some(run) = runs.get(i) else {
+        bail!(
+            "--run-index {i}: the matrix has {} runs (0 to {})",
+            runs.len(),
+            runs.len() - 1
+        );
+    };
+    let name = Run::name(&run.init, run.seed);
+    if run.episodes_done() >= args.episodes {
+        println!("{name}: done already");
+        return Ok(());
+    }
+    let mut cmd = train_command(exe, run, base, args)?;
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(run.dir.join("train.log"))?;
+    cmd.stdout(log.try_clone()?).stderr(log);
+    Err(anyhow::Error::new(cmd.exec()).context("starting getup train"))
 }
 
 /// Mean and standard deviation of the test return per initialisation and episode, over the

@@ -30,6 +30,7 @@ mod run_folder;
 mod run_plots;
 mod settings;
 mod signals;
+mod slurm;
 mod soak;
 mod throughput;
 mod train;

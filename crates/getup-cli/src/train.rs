@@ -129,14 +129,20 @@ pub fn train(
         }
         wall_offset = extra["wall_seconds"].as_f64().unwrap_or(0.0);
         restore_kept_starts(&mut learner, &extra)?;
-        if let Some(run) = &saved_cfg {
-            let before = kept_cfg.as_ref().unwrap_or(run);
+        // Changes passed with --config (the same settings again, as a scheduler's retry
+        // passes them, change nothing and keep nothing).
+        let before = saved_cfg.as_ref().map(|run| kept_cfg.as_ref().unwrap_or(run));
+        let changes = match before {
+            Some(b) => config_changes(b, &cfg)?,
+            None => Vec::new(),
+        };
+        if let Some(before) = before.filter(|_| !changes.is_empty() || kept_cfg.is_some()) {
             if kept_cfg.is_none() {
                 std::fs::write(&kept, toml::to_string_pretty(before)?)
                     .with_context(|| format!("writing {}", kept.display()))?;
             }
             write_file_atomically(&config_path, toml::to_string_pretty(&cfg)?.as_bytes())?;
-            for line in config_changes(before, &cfg)? {
+            for line in &changes {
                 eprintln!("from episode {}: {line}", saved_episodes + 1);
             }
             eprintln!("earlier settings kept in {}", kept.display());
