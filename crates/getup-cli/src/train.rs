@@ -131,7 +131,9 @@ pub fn train(
         restore_kept_starts(&mut learner, &extra)?;
         // Changes passed with --config (the same settings again, as a scheduler's retry
         // passes them, change nothing and keep nothing).
-        let before = saved_cfg.as_ref().map(|run| kept_cfg.as_ref().unwrap_or(run));
+        let before = saved_cfg
+            .as_ref()
+            .map(|run| kept_cfg.as_ref().unwrap_or(run));
         let changes = match before {
             Some(b) => config_changes(b, &cfg)?,
             None => Vec::new(),

@@ -130,7 +130,10 @@ fn a_slurm_array_trains_the_matrix_as_here_and_a_requeued_task_resumes() {
     assert_eq!(json(&local), json(&cluster));
     for run in ["ksi-seed0", "ksi-seed1", "rsi-seed0", "rsi-seed1"] {
         assert_eq!(curve(&local.join(run)), curve(&cluster.join(run)), "{run}");
-        assert!(cluster.join(run).join("best/policy.json").is_file(), "{run}");
+        assert!(
+            cluster.join(run).join("best/policy.json").is_file(),
+            "{run}"
+        );
     }
 
     // A task requeued while it trains resumes from its checkpoint instead of starting over.
@@ -173,7 +176,10 @@ fn a_slurm_array_trains_the_matrix_as_here_and_a_requeued_task_resumes() {
     assert!((1..40).contains(&resumed_at), "{out}");
     assert!(out.contains("DUE TO JOB REQUEUE"), "{out}");
     let log = std::fs::read_to_string(run.join("train.log")).unwrap();
-    assert!(log.contains("stopped by SIGTERM; the checkpoint is written"), "{log}");
+    assert!(
+        log.contains("stopped by SIGTERM; the checkpoint is written"),
+        "{log}"
+    );
     // Every episode once, in order: the run went on, it did not start again.
     let episodes: Vec<usize> = curve(&run)[1..]
         .iter()

@@ -36,6 +36,7 @@ use std::sync::Arc;
 mod observation;
 mod randomization;
 mod starts;
+use starts::Start;
 pub use starts::{FAILED_START_POOL, FAILED_START_TRIES, RSI_MAX_TRIES};
 
 /// Starts `reset` draws before it gives up on a robot whose every start blows up.
@@ -526,22 +527,9 @@ impl Env for FallRecovery {
         // A start that goes unstable while settling is redrawn from the same stream.
         let mut placed = false;
         for _ in 0..MAX_START_DRAWS {
-            let random_fall = match &self.init {
-                InitMode::Rsi => true,
-                InitMode::KsiRsi => rng.random_bool(0.5),
-                _ => false,
-            };
-            let ok = if random_fall {
-                self.place_random(&mut rng)
-            } else {
-                let candidates: Vec<usize> = self
-                    .init
-                    .postures(&self.world.robot.spec)
-                    .iter()
-                    .map(|p| self.posture_index(&p.name).expect("a posture of the spec"))
-                    .collect();
-                let i = candidates[rng.random_range(0..candidates.len())];
-                self.place_posture(i, Some(&mut rng))
+            let ok = match self.draw_start(&mut rng) {
+                Start::RandomFall => self.place_random(&mut rng),
+                Start::Posture(i) => self.place_posture(i, Some(&mut rng)),
             };
             if ok {
                 placed = true;

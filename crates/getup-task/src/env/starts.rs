@@ -10,7 +10,36 @@ pub const FAILED_START_TRIES: usize = 3;
 /// RSI gives up looking for a pose free of self-collision after this many draws.
 pub const RSI_MAX_TRIES: usize = 1000;
 
+/// A fresh start of a training episode (the replay pool aside), drawn by
+/// [`FallRecovery::draw_start`] from the episode's initial states (`InitMode`).
+pub(super) enum Start {
+    /// RSI: a random fall.
+    RandomFall,
+    /// KSI: the key posture of this index, jittered.
+    Posture(usize),
+}
+
 impl FallRecovery {
+    /// The next start the initial states give: RSI a random fall, KSI (and its ablations) one
+    /// of its key postures uniformly, KSI+RSI either with even odds. The draws' order is part of
+    /// every seeded run.
+    pub(super) fn draw_start(&self, rng: &mut ChaCha8Rng) -> Start {
+        let random_fall = match &self.init {
+            InitMode::Rsi => true,
+            InitMode::KsiRsi => rng.random_bool(0.5),
+            _ => false,
+        };
+        if random_fall {
+            return Start::RandomFall;
+        }
+        let postures = self.init.postures(&self.world.robot.spec);
+        let pick = &postures[rng.random_range(0..postures.len())];
+        Start::Posture(
+            self.posture_index(&pick.name)
+                .expect("a posture of the spec"),
+        )
+    }
+
     /// Failed-from starts waiting for a replay (`TaskConfig::failed_start_replay`).
     pub fn failed_starts_kept(&self) -> usize {
         self.failed_starts.len()
