@@ -301,24 +301,11 @@ mod tests {
         x.into_data().try_to_vec::<f32>().unwrap()
     }
 
+    /// A fixed batch with every term present: terminals and smoothing references too.
     fn batch(n: usize, d: usize, a: usize) -> Batch {
-        Batch {
-            size: n,
-            obs: (0..n * d)
-                .map(|i| ((i * 7 % 13) as f32 / 13.0) - 0.5)
-                .collect(),
-            act: (0..n * a)
-                .map(|i| ((i * 5 % 11) as f32 / 11.0) - 0.5)
-                .collect(),
-            reward: (0..n).map(|i| (i % 3) as f32).collect(),
-            next_obs: (0..n * d)
-                .map(|i| ((i * 3 % 17) as f32 / 17.0) - 0.5)
-                .collect(),
-            terminal: (0..n).map(|i| (i % 5 == 0) as u8 as f32).collect(),
-            reference: (0..n * a)
-                .map(|i| ((i * 11 % 19) as f32 / 10.0) - 0.9)
-                .collect(),
-        }
+        let mut b = Batch::random(n, d, a, 5);
+        b.terminal = (0..n).map(|i| (i % 5 == 0) as u8 as f32).collect();
+        b
     }
 
     #[test]
