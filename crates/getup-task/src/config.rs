@@ -105,9 +105,6 @@ pub struct TaskConfig {
 pub enum SuccessTest {
     Paper,
     Stance,
-    /// Experiment (docs/stance.md, run 9): the stance bonus shaped by the worst joint, measured
-    /// and commanded, instead of the measured joints' RMS offset.
-    StanceWorstJoint,
 }
 
 impl Default for TaskConfig {

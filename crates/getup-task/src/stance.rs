@@ -47,12 +47,6 @@ impl StanceInputs {
         (-2.0 * (self.joint_rms / POSTURE_BONUS_WIDTH).powi(2)).exp()
     }
 
-    /// [`Self::posture_closeness`] of the largest joint offset instead of the RMS one: the pull
-    /// is on the joint furthest from the posture, as the stance test bounds it.
-    pub fn worst_joint_closeness(&self) -> f64 {
-        worst_joint_closeness(self.joint_offset)
-    }
-
     /// The stance holds in this state.
     pub fn holds(&self) -> bool {
         self.success
@@ -61,11 +55,6 @@ impl StanceInputs {
             && self.speed <= STANCE_MAX_SPEED
             && self.turn_rate <= STANCE_MAX_TURN_RATE
     }
-}
-
-/// exp(-2 (offset / `POSTURE_BONUS_WIDTH`)^2) of a largest joint offset (rad).
-pub fn worst_joint_closeness(offset: f64) -> f64 {
-    (-2.0 * (offset / POSTURE_BONUS_WIDTH).powi(2)).exp()
 }
 
 /// Policy steps in a row the stance must hold to pass, at `policy_hz`.
@@ -125,12 +114,5 @@ mod tests {
         assert_eq!(at(0.0).posture_closeness(), 1.0);
         assert!((at(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
         assert!(at(0.1).posture_closeness() > at(0.2).posture_closeness());
-        // The worst-joint shape follows the largest offset, whatever the RMS.
-        let worst = |offset: f64| StanceInputs {
-            joint_offset: offset,
-            ..standing()
-        };
-        assert!(worst(0.6).worst_joint_closeness() < worst(0.3).worst_joint_closeness());
-        assert_eq!(worst(0.3).worst_joint_closeness(), worst_joint_closeness(0.3));
     }
 }

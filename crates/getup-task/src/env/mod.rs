@@ -479,19 +479,6 @@ impl FallRecovery {
                 (true, SuccessTest::Stance) => {
                     stance.posture_closeness() * stance.feet_down * stance.feet_down
                 }
-                (true, SuccessTest::StanceWorstJoint) => {
-                    // The commanded targets too: a signal on the action itself (run 8).
-                    let commanded = self
-                        .commanded
-                        .iter()
-                        .zip(&self.standing_joints)
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0f64, f64::max);
-                    stance.worst_joint_closeness()
-                        * crate::stance::worst_joint_closeness(commanded)
-                        * stance.feet_down
-                        * stance.feet_down
-                }
             };
             let bonus = earned * self.cfg.success_bonus;
             self.last_reward.terms.push(("success_bonus", bonus));
