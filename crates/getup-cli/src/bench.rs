@@ -153,6 +153,21 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
         "policy inference, one observation: {:.1} us",
         inference_latency_us(d, a)
     );
+    // Last: rayon's workers, once woken, spin for a while and would slow what is timed after.
+    for batch in [128, 256] {
+        let gemms = floor::sac_update_gemms(d, a, &hidden, batch);
+        let (one, two) = (
+            floor::time_gemms(floor::Kernel::Gemm, &gemms, seconds / 2.0),
+            floor::time_gemms(floor::Kernel::GemmTwoThreads, &gemms, seconds / 2.0),
+        );
+        println!(
+            "the update's products at batch {batch} on 2 threads (gemm's own threading): {:.2} ms, \
+             on one {:.2} ms ({:.2}x)",
+            1000.0 * two,
+            1000.0 * one,
+            two / one
+        );
+    }
     let bytes = getup_rl::Replay::bytes_at_capacity(1_000_000, d, a);
     println!(
         "replay buffer at 1e6 transitions: {:.0} MB",

@@ -125,6 +125,9 @@ pub enum Kernel {
     MatrixMultiply,
     /// The `gemm` crate (the one burn's `flex` backend calls), one thread.
     Gemm,
+    /// `gemm` on both cores of a 2-core machine (its own threading, through rayon): whether the
+    /// second core, idle once the collector has stepped its round, would speed the products.
+    GemmTwoThreads,
 }
 
 struct Operands {
@@ -153,7 +156,7 @@ fn run(kernel: Kernel, g: &Gemm, x: &mut Operands) {
             Kernel::MatrixMultiply => matrixmultiply::sgemm(
                 m, k, n, 1.0, a, rsa, csa, b, rsb, csb, 0.0, c, n as isize, 1,
             ),
-            Kernel::Gemm => gemm::gemm(
+            Kernel::Gemm | Kernel::GemmTwoThreads => gemm::gemm(
                 m,
                 n,
                 k,
@@ -172,7 +175,11 @@ fn run(kernel: Kernel, g: &Gemm, x: &mut Operands) {
                 false,
                 false,
                 false,
-                gemm::Parallelism::None,
+                if kernel == Kernel::GemmTwoThreads {
+                    gemm::Parallelism::Rayon(2)
+                } else {
+                    gemm::Parallelism::None
+                },
             ),
         }
     }
