@@ -11,7 +11,7 @@ stop() {
   for pidfile in "$dir/slurmd.pid" "$dir/slurmctld.pid"; do
     [ -f "$pidfile" ] && kill "$(cat "$pidfile")" 2>/dev/null || true
   done
-  pkill -x munged 2>/dev/null || true
+  [ -f /run/munge/munged.pid ] && kill "$(cat /run/munge/munged.pid)" 2>/dev/null || true
 }
 
 if [ "${1:-start}" = stop ]; then

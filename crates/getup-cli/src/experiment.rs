@@ -122,8 +122,9 @@ fn plan(args: &ExperimentArgs) -> Result<(TrainConfig, Vec<Run>)> {
     Ok((base, runs))
 }
 
-/// The `getup train` of one run: its settings written to `experiment.toml`, `--resume` when it
-/// has a checkpoint (a run that died before its first checkpoint starts over).
+/// The `getup train` of one run: its settings written to `experiment.toml`, always with
+/// `--resume` (train starts a run that is not there yet, starts again one that died before its
+/// first checkpoint, recovers a checkpoint a kill left half-renamed, and holds the run's lock).
 fn train_command(
     exe: &Path,
     run: &Run,
@@ -145,14 +146,12 @@ fn train_command(
         .arg("--out")
         .arg(&run.dir)
         .arg("--episodes")
-        .arg(args.episodes.to_string());
-    if run.dir.join("checkpoint").is_dir() {
-        cmd.arg("--resume");
+        .arg(args.episodes.to_string())
+        .arg("--resume");
+    let ckpt = run.dir.join("checkpoint");
+    if ckpt.is_dir() || ckpt.with_extension("old").is_dir() {
         println!("{name}: resuming at episode {}", run.episodes_done());
     } else {
-        for f in ["curve.csv", "config.toml"] {
-            std::fs::remove_file(run.dir.join(f)).ok();
-        }
         println!("{name}: training");
     }
     Ok(cmd)

@@ -7,6 +7,10 @@
 //!   success.csv), to run after every task of the array succeeded (`--dependency=afterok`);
 //! - `submit.sh`, which submits the two so; `--submit` runs it.
 //!
+//! A task that fails or reaches its time limit (told to stop 5 minutes before it, so its
+//! checkpoint is written) leaves the summary's dependency unmet: Slurm cancels the summary, and
+//! `submit.sh` again continues (finished runs return at once, the others resume).
+//!
 //! The scripts name the getup binary and the folders by absolute path: on a cluster they must be
 //! on a file system the compute nodes share.
 
@@ -76,8 +80,12 @@ fn matrix_args(args: &ExperimentArgs, jobs: &Path) -> Result<Vec<String>> {
     ]);
     if let Some(config) = &args.config {
         let copy = jobs.join("config.toml");
-        std::fs::copy(config, &copy)
-            .with_context(|| format!("copying {} to {}", config.display(), copy.display()))?;
+        // Written again from that very copy (a resubmission), it stays as it is.
+        let same = std::fs::canonicalize(config).ok() == std::fs::canonicalize(&copy).ok();
+        if !same {
+            std::fs::copy(config, &copy)
+                .with_context(|| format!("copying {} to {}", config.display(), copy.display()))?;
+        }
         words.extend(["--config".into(), copy.display().to_string()]);
     }
     Ok(words)
@@ -87,6 +95,11 @@ fn matrix_args(args: &ExperimentArgs, jobs: &Path) -> Result<Vec<String>> {
 pub fn write_jobs(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
     let s = &args.slurm;
     let jobs = absolute(&jobs_dir(&args.out))?;
+    // `#SBATCH` lines take no quoting, and sbatch reads `%` in a file name as a pattern.
+    let plain = jobs.display().to_string();
+    if plain.chars().any(|c| c.is_whitespace() || c == '%') {
+        bail!("--out {plain}: Slurm's #SBATCH --output cannot name a folder with spaces or `%`");
+    }
     std::fs::create_dir_all(&jobs).with_context(|| format!("creating {}", jobs.display()))?;
     let exe = std::env::current_exe().context("locating the getup binary")?;
     let getup = quote(&exe.display().to_string());
@@ -95,15 +108,26 @@ pub fn write_jobs(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         .map(|w| quote(w))
         .collect::<Vec<_>>()
         .join(" ");
-    let name = format!(
-        "getup-{}",
-        Path::new(&args.robot)
-            .file_name()
-            .map_or("experiment".into(), |n| n.to_string_lossy())
-    );
+    let robot = Path::new(&args.robot)
+        .file_name()
+        .map_or("experiment".into(), |n| n.to_string_lossy());
+    let robot: String = robot
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let name = format!("getup-{robot}");
     let mut options = String::new();
     if let Some(p) = &s.partition {
         options += &format!("#SBATCH --partition={p}\n");
+    }
+    if let Some(t) = &s.time {
+        options += &format!("#SBATCH --time={t}\n");
     }
     let mut train = format!(
         "#!/bin/bash\n\
@@ -120,8 +144,10 @@ pub fn write_jobs(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         mem = s.mem,
         out = jobs.display(),
     );
-    if let Some(t) = &s.time {
-        train += &format!("#SBATCH --time={t}\n");
+    if s.time.is_some() {
+        // Five minutes before the limit getup is told to stop: it ends the episode in progress
+        // and writes its checkpoint; `submit.sh` again goes on from there.
+        train += "#SBATCH --signal=B:TERM@300\n";
     }
     train += &options;
     train += "# Tasks, in order:\n";
@@ -140,7 +166,9 @@ pub fn write_jobs(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
          #SBATCH --cpus-per-task={cpus}\n\
          #SBATCH --mem={mem}\n\
          #SBATCH --output={out}/summary.out\n\
+         #SBATCH --kill-on-invalid-dep=yes\n\
          {options}\
+         export RAYON_NUM_THREADS=\"${{SLURM_CPUS_PER_TASK:-{cpus}}}\"\n\
          exec {getup} {matrix} --summary-only\n",
         cpus = s.cpus_per_task,
         mem = s.mem,

@@ -1,6 +1,7 @@
 //! `getup experiment --slurm` against a real Slurm cluster: a one-node one that
-//! `scripts/slurm-local.sh` starts (Debian's slurm-wlm and munge, as root). Ignored unless asked
-//! for, since it needs that cluster: `GETUP_SLURM_TEST=1 bash .ci/run` runs it, or
+//! `scripts/slurm-local.sh` starts (Debian's slurm-wlm and munge, as root). Ignored by a plain
+//! `cargo test`, since it needs that cluster: `.ci/run` starts one and runs it after the suite
+//! (as root; `GETUP_SLURM_TEST=0` skips it); by hand:
 //! `bash scripts/slurm-local.sh && cargo test -p getup-cli --test slurm -- --ignored`.
 
 mod common;

@@ -130,6 +130,11 @@ impl AdamW {
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
             .collect();
+        if floats.iter().any(|x| !x.is_finite()) {
+            return Err(bad(
+                "the moments are not all finite (NaN or infinite)".into()
+            ));
+        }
         self.time = time;
         self.moment_1 = floats[..n].to_vec();
         self.moment_2 = floats[n..].to_vec();
@@ -156,6 +161,13 @@ mod tests {
         );
         let err = AdamW::new(1e-8, 0.0).load(&path, 4).unwrap_err();
         assert!(err.to_string().contains("4"), "{err}");
+        // A NaN among the moments is refused, not resumed from.
+        let mut bytes = std::fs::read(&path).unwrap();
+        let n = bytes.len();
+        bytes[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let err = AdamW::new(1e-8, 0.0).load(&path, 3).unwrap_err();
+        assert!(err.to_string().contains("not all finite"), "{err}");
         std::fs::remove_file(&path).ok();
     }
 }

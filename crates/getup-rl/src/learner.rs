@@ -165,13 +165,10 @@ impl<E: Env> Learner<E> {
     ) -> Result<(serde_json::Value, serde_json::Value), CheckpointError> {
         let (meta, state) = load_checkpoint(dir, &mut self.sac, &mut self.replay)?;
         if let Some(net) = self.sac.non_finite_network() {
-            // Each network file was checked as it was read; what is left is the temperature.
-            let file = match net {
-                "temperature" => "trainer.json",
-                _ => "",
-            };
+            // Each network file was checked as it was read: what is left is the temperature,
+            // which trainer.json holds.
             return Err(CheckpointError::Corrupt {
-                path: dir.join(file),
+                path: dir.join("trainer.json"),
                 message: format!("the {net}'s parameters are not all finite (NaN or infinite)"),
             });
         }

@@ -365,35 +365,30 @@ mod tests {
 
     #[test]
     fn the_flat_networks_are_burns_modules() {
-        // Initialisation: the draws burn's `Linear` layers took when they were re-drawn in
-        // visiting order (weight then bias, U(+-1/sqrt(fan_in))), the actor then the twins.
+        // Initialisation: the parameters the agent drew when burn's modules held them (the
+        // build before the flat vectors), A1's sizes, seed 0, read from that build's first
+        // policy (episode 1, no update yet): the first weights, the first bias, the last bias.
+        let a1 = Sac::new(SacConfig::default(), 45, 12, 0);
+        let p = a1.actor_params();
+        let first_bias = 45 * 256;
+        assert_eq!(&p[..3], &[0.108_821_78_f32, 0.036_034_275, -0.111_562_38]);
+        assert_eq!(
+            &p[first_bias..first_bias + 2],
+            &[-0.070_677_2_f32, -0.071_934_02]
+        );
+        assert_eq!(
+            &p[p.len() - 3..],
+            &[-0.014_611_073_f32, 0.040_394_976, 0.012_269_954]
+        );
+        assert_eq!(a1.critic_params(), a1.target_params());
         let cfg = SacConfig {
             hidden: vec![8, 6],
             ..Default::default()
         };
         let (d, a) = (4, 3);
         let sac = Sac::new(cfg.clone(), d, a, 11);
-        let mut rng = ChaCha8Rng::seed_from_u64(11 ^ 0x1417);
         let device = Device::flex();
-        let redraw = |m: Vec<usize>, rng: &mut ChaCha8Rng| -> Vec<f32> {
-            let mut v = Vec::new();
-            for w in m.windows(2) {
-                let bound = 1.0 / (w[0] as f64).sqrt();
-                v.extend(
-                    (0..w[0] * w[1] + w[1])
-                        .map(|_| rand::Rng::random_range(rng, -bound..bound) as f32),
-                );
-            }
-            v
-        };
-        let actor = redraw(vec![d, 8, 6, 2 * a], &mut rng);
-        let mut critic = redraw(vec![d + a, 8, 6, 1], &mut rng);
-        critic.extend(redraw(vec![d + a, 8, 6, 1], &mut rng));
-        assert_eq!(sac.actor_params(), &actor[..]);
-        assert_eq!(
-            (sac.critic_params(), sac.target_params()),
-            (&critic[..], &critic[..])
-        );
+        let (actor, critic) = (sac.actor_params().to_vec(), sac.critic_params().to_vec());
         // The flat order is burn's: the modules built from the vectors hold them back.
         let (m_actor, m_critic, _) = sac.modules(&device);
         assert_eq!(flatten(&m_actor), actor);

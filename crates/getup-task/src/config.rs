@@ -45,8 +45,9 @@ pub struct TaskConfig {
     /// Beyond the paper: the share of training resets that restart from a start the policy
     /// failed from earlier (a failed-start replay). After an episode started by `reset` ends
     /// without success, its start (the simulation state, the PD targets) joins a per-environment
-    /// pool of `failed_start_pool` (oldest out first); a replayed start that is failed again
-    /// goes back for at most `failed_start_tries` replays, one stood up from leaves. Evaluations
+    /// pool of [`crate::env::FAILED_START_POOL`] (oldest out first); a replayed start that is
+    /// failed again goes back for at most [`crate::env::FAILED_START_TRIES`] replays, one stood up
+    /// from leaves. Evaluations
     /// of B1 and Jueying Pro failed on the same few random falls again and again (lying on a side
     /// with the legs up); half-random starts meet such a fall once. 0 (the paper): off. Training
     /// checkpoints keep the pools.
