@@ -1,10 +1,10 @@
 //! Faults and bad input: each case names what went wrong, nothing is lost, nothing is silent.
 
 mod common;
-use common::{getup, getup_command, getup_ok, scratch_run};
+use common::{getup, getup_command, getup_ok, scratch_run, wait_for};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -57,17 +57,6 @@ fn curve_rows(dir: &Path) -> Vec<usize> {
         .skip(1)
         .map(|l| l.split(',').next().unwrap().parse().unwrap())
         .collect()
-}
-
-fn wait_for(what: impl Fn() -> bool, limit: Duration) -> bool {
-    let start = Instant::now();
-    while start.elapsed() < limit {
-        if what() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    false
 }
 
 /// `getup train` into `dir` with the settings of `cfg` for `episodes`, in the background.

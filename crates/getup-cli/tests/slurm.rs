@@ -5,10 +5,10 @@
 //! `bash scripts/slurm-local.sh && cargo test -p getup-cli --test slurm -- --ignored`.
 
 mod common;
-use common::{getup_ok, scratch_run};
+use common::{getup_ok, scratch_run, wait_for};
 use std::path::Path;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Tiny runs: a few hundred samples an episode, a checkpoint after every one.
 const TINY: &str = r#"samples_per_episode = 200
@@ -69,14 +69,6 @@ fn queued(job: &str) -> bool {
     !String::from_utf8_lossy(&out.stdout).trim().is_empty()
 }
 
-fn wait_for(what: impl Fn() -> bool, limit: Duration, doing: &str) {
-    let start = Instant::now();
-    while !what() {
-        assert!(start.elapsed() < limit, "timed out {doing}");
-        std::thread::sleep(Duration::from_millis(200));
-    }
-}
-
 /// A curve without its wall-clock column (the only one that differs between two runs).
 fn curve(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
@@ -111,10 +103,12 @@ fn a_slurm_array_trains_the_matrix_as_here_and_a_requeued_task_resumes() {
     let mut args = matrix(c, s, &["ksi", "rsi"], "3");
     args.extend(["--slurm", "--submit", "--cpus-per-task", "1", "--mem", "1G"]);
     let (array, summary) = submitted(&getup_ok(&args));
-    wait_for(
-        || !queued(&array) && !queued(&summary),
-        Duration::from_secs(600),
-        "for the Slurm jobs",
+    assert!(
+        wait_for(
+            || !queued(&array) && !queued(&summary),
+            Duration::from_secs(600),
+        ),
+        "timed out for the Slurm jobs"
     );
     for file in ["summary.csv", "success.csv"] {
         let here = std::fs::read_to_string(local.join(file)).unwrap();
@@ -144,10 +138,12 @@ fn a_slurm_array_trains_the_matrix_as_here_and_a_requeued_task_resumes() {
     args.extend(["--slurm", "--submit", "--cpus-per-task", "1", "--mem", "1G"]);
     let (array, summary) = submitted(&getup_ok(&args));
     let run = requeued.join("ksi-seed0");
-    wait_for(
-        || run.join("checkpoint").is_dir() && curve(&run).len() > 3,
-        Duration::from_secs(300),
-        "for the first checkpoints",
+    assert!(
+        wait_for(
+            || run.join("checkpoint").is_dir() && curve(&run).len() > 3,
+            Duration::from_secs(300),
+        ),
+        "timed out for the first checkpoints"
     );
     let task = format!("{array}_0");
     let ok = Command::new("scontrol")
@@ -161,10 +157,12 @@ fn a_slurm_array_trains_the_matrix_as_here_and_a_requeued_task_resumes() {
         .args(["update", &format!("jobid={task}"), "StartTime=now"])
         .status()
         .unwrap();
-    wait_for(
-        || !queued(&array) && !queued(&summary),
-        Duration::from_secs(600),
-        "for the requeued task",
+    assert!(
+        wait_for(
+            || !queued(&array) && !queued(&summary),
+            Duration::from_secs(600),
+        ),
+        "timed out for the requeued task"
     );
     let out = std::fs::read_to_string(requeued.join("slurm/train-0.out")).unwrap();
     let resumed_at: usize = out

@@ -38,3 +38,16 @@ pub fn scratch_run(name: &str, config: &str) -> (PathBuf, PathBuf) {
     std::fs::write(&cfg, config).unwrap();
     (dir, cfg)
 }
+
+/// Polls `what` until it holds (true) or `limit` has passed (false).
+#[allow(dead_code)]
+pub fn wait_for(what: impl Fn() -> bool, limit: std::time::Duration) -> bool {
+    let start = std::time::Instant::now();
+    while start.elapsed() < limit {
+        if what() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    false
+}
