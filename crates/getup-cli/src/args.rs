@@ -81,12 +81,16 @@ pub(crate) enum Command {
         /// Seconds per measurement.
         #[arg(long, default_value_t = 3.0, value_parser = numbers::positive)]
         seconds: f64,
-        /// Also the end-to-end figures for each of --robots: train (KSI, seed 0, the defaults)
+        /// Also the end-to-end figures for each of --robots: train (the robot's recipe, seed 0)
         /// within this many minutes until a policy stands from 90 % of the fixed validation
         /// falls, and report the wall-clock, samples and updates to the first successful test
-        /// rollout and to that.
+        /// rollout and to that, and that policy's success over 60 random falls.
         #[arg(long, value_name = "MINUTES", value_parser = numbers::positive)]
         end_to_end: Option<f64>,
+        /// Train each robot this many times for --end-to-end and report the median minutes
+        /// (the same seed: the same episodes; only the wall-clock differs).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        repeats: u64,
     },
     /// Check a robot folder before training on it: mass, standing, every key posture (a table
     /// of measured values and bounds, the fix for each failure; exits non-zero on a failure).

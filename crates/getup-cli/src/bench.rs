@@ -176,55 +176,155 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
     Ok(())
 }
 
-/// What a user waits for, per robot, from a fresh start with `getup train`'s defaults (KSI, seed
-/// 0): the wall-clock, samples and updates to the first successful test rollout and to a policy
-/// that stands from 90 % of the run's fixed seeded validation falls, as `getup train --robot R
-/// --until-success 0.9 --minutes <budget>` measures them, in scratch folders removed afterwards.
-pub fn end_to_end(robots: &[String], budget_minutes: f64) -> Result<()> {
+/// What a user waits for, per robot, from a fresh start with `getup train`'s defaults (the
+/// robot's recipe, seed 0): the wall-clock, samples and updates to the first successful test
+/// rollout and to a policy that stands from 90 % of the run's fixed seeded validation falls, as
+/// `getup train --robot R --until-success 0.9 --minutes <budget>` measures them, in scratch
+/// folders removed afterwards; then that policy's success over 60 evaluation falls (`getup eval
+/// --runs 60`). `repeats` trains each robot that many times (the same seed: the same episodes,
+/// only the wall-clock differs) and reports the median minutes, with the machine's load.
+pub fn end_to_end(robots: &[String], budget_minutes: f64, repeats: usize) -> Result<()> {
     for robot in robots {
-        let cfg = crate::default_train_config(robot, None, 0, false)?;
-        let (falls, confirm_falls) = (
-            cfg.validation_falls + cfg.validation_confirm_falls,
-            cfg.validation_confirm_falls,
-        );
-        let out = std::env::temp_dir().join(format!("getup-bench-e2e-{}", std::process::id()));
-        std::fs::remove_dir_all(&out).ok();
-        let trained = crate::train::train(
-            cfg,
-            &out,
-            getup_rl::Budget::Minutes(budget_minutes),
-            false,
-            None,
-            crate::train::StopWhen {
-                stands: false,
-                success: Some(0.9),
-            },
-            false,
-        );
-        let rows = trained.and_then(|()| {
-            getup_task::curve::read_curve(&out.join("curve.csv")).map_err(anyhow::Error::msg)
-        });
-        std::fs::remove_dir_all(&out).ok();
-        let rows = rows?;
-        let at = |r: &getup_task::curve::CurveRow| {
-            format!(
-                "episode {}, {:.1} min, {} samples, {} updates",
-                r.episode,
-                r.wall_seconds / 60.0,
-                r.transitions,
-                r.updates
-            )
-        };
-        let first = rows.iter().find(|r| r.test_success);
-        let ninety = rows.iter().find(|r| {
-            getup_task::curve::fixed_falls_share(r, confirm_falls).is_some_and(|s| s >= 0.9)
-        });
-        println!(
-            "end to end ({robot}, KSI, seed 0, {budget_minutes} min budget): first stand: {}; \
-             90 % of {falls} fixed falls: {}",
-            first.map_or("none".into(), at),
-            ninety.map_or("not reached".into(), at)
-        );
+        let mut minutes = Vec::new();
+        for repeat in 1..=repeats {
+            let load = load_average();
+            let run = end_to_end_once(robot, budget_minutes)?;
+            println!(
+                "end to end ({robot}, {}, seed 0, {budget_minutes} min budget, run {repeat} of \
+                 {repeats}, load {load} -> {}): first stand: {}; 90 % of {} fixed falls: {}; \
+                 that policy: {}",
+                run.init,
+                load_average(),
+                run.first.as_ref().map_or("none".into(), Reached::describe),
+                run.falls,
+                run.ninety
+                    .as_ref()
+                    .map_or("not reached".into(), Reached::describe),
+                run.eval60.map_or("-".into(), |(ok, feet)| format!(
+                    "{ok}/60 random falls ({feet}/60 on all feet)"
+                )),
+            );
+            minutes.push((run.first.map(|r| r.minutes), run.ninety.map(|r| r.minutes)));
+        }
+        if repeats > 1 {
+            let median = |v: Vec<Option<f64>>| -> String {
+                let mut got: Vec<f64> = v.iter().flatten().copied().collect();
+                if got.len() < v.len() {
+                    return "not reached in every run".into();
+                }
+                got.sort_by(f64::total_cmp);
+                let n = got.len();
+                let m = if n % 2 == 1 {
+                    got[n / 2]
+                } else {
+                    (got[n / 2 - 1] + got[n / 2]) / 2.0
+                };
+                format!("{m:.1} min")
+            };
+            println!(
+                "end to end ({robot}), median of {repeats}: first stand {}, 90 % {}",
+                median(minutes.iter().map(|m| m.0).collect()),
+                median(minutes.iter().map(|m| m.1).collect()),
+            );
+        }
     }
     Ok(())
+}
+
+/// A point of the curve: when something was first reached.
+struct Reached {
+    episode: usize,
+    minutes: f64,
+    samples: u64,
+    updates: u64,
+}
+
+impl Reached {
+    fn of(r: &getup_task::curve::CurveRow) -> Reached {
+        Reached {
+            episode: r.episode,
+            minutes: r.wall_seconds / 60.0,
+            samples: r.transitions,
+            updates: r.updates,
+        }
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "episode {}, {:.1} min, {} samples, {} updates",
+            self.episode, self.minutes, self.samples, self.updates
+        )
+    }
+}
+
+struct EndToEnd {
+    init: String,
+    falls: usize,
+    first: Option<Reached>,
+    ninety: Option<Reached>,
+    /// The last policy's successes and stance passes over 60 evaluation falls.
+    eval60: Option<(usize, usize)>,
+}
+
+fn end_to_end_once(robot: &str, budget_minutes: f64) -> Result<EndToEnd> {
+    let cfg = crate::default_train_config(robot, None, 0, false)?;
+    let (init, falls, confirm_falls) = (
+        cfg.init.to_string(),
+        cfg.validation_falls + cfg.validation_confirm_falls,
+        cfg.validation_confirm_falls,
+    );
+    let out = std::env::temp_dir().join(format!("getup-bench-e2e-{}", std::process::id()));
+    std::fs::remove_dir_all(&out).ok();
+    let trained = crate::train::train(
+        cfg,
+        &out,
+        getup_rl::Budget::Minutes(budget_minutes),
+        false,
+        None,
+        crate::train::StopWhen {
+            stands: false,
+            success: Some(0.9),
+        },
+        false,
+    );
+    let result = trained.and_then(|()| {
+        let rows =
+            getup_task::curve::read_curve(&out.join("curve.csv")).map_err(anyhow::Error::msg)?;
+        let ninety = rows
+            .iter()
+            .find(|r| {
+                getup_task::curve::fixed_falls_share(r, confirm_falls).is_some_and(|s| s >= 0.9)
+            })
+            .map(Reached::of);
+        // Training stops at the episode that reached 90 %: its last policy is that policy.
+        let eval60 = match &ninety {
+            Some(_) => {
+                let setup = crate::eval::EvalSetup {
+                    init: getup_task::InitMode::Rsi,
+                    conditions: Default::default(),
+                    randomize: None,
+                };
+                let s = crate::eval::evaluate_policies(&[out.join("policy")], 60, &setup)?;
+                Some((s.successes, s.on_all_feet))
+            }
+            None => None,
+        };
+        Ok(EndToEnd {
+            init,
+            falls,
+            first: rows.iter().find(|r| r.test_success).map(Reached::of),
+            ninety,
+            eval60,
+        })
+    });
+    std::fs::remove_dir_all(&out).ok();
+    result
+}
+
+/// The machine's 1-minute load average (what else ran beside a timing).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "unknown".into())
 }

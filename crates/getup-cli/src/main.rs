@@ -141,9 +141,10 @@ fn run(cli: Cli) -> Result<()> {
             robots,
             seconds,
             end_to_end,
+            repeats,
         } => {
             bench::bench(&robots, seconds)?;
-            end_to_end.map_or(Ok(()), |m| bench::end_to_end(&robots, m))
+            end_to_end.map_or(Ok(()), |m| bench::end_to_end(&robots, m, repeats as usize))
         }
         #[cfg(feature = "viewer")]
         Command::View {

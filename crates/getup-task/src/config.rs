@@ -13,9 +13,15 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 pub struct TaskConfig {
     /// Policy rate (Hz), III.C.
     pub policy_hz: f64,
-    /// PD control rate = physics rate (Hz), III.C.
+    /// PD control rate (Hz), III.C; the physics rate unless `physics_steps_per_pd` says more.
     pub pd_hz: f64,
-    /// Episode length (s): early termination, III.B.2.
+    /// Physics steps under each PD step, the torque held between them. 1 (the paper: physics
+    /// at the PD rate); the authors' 2020 humanoid runs used 2 (1 kHz physics under the 500 Hz
+    /// PD; `../shared/reference-robots/paper_authors_training_configs.md`).
+    pub physics_steps_per_pd: usize,
+    /// Training episode length (s): early termination, III.B.2. Evaluations (`getup eval`,
+    /// validation falls) always judge at the end of the paper's 10 s, the default here (the
+    /// authors trained their humanoids on 5 s episodes and tested them on 10 s).
     pub episode_seconds: f64,
     /// Feedback-state filter: Butterworth order and cut-off (Hz), III.C.1.
     pub state_filter_order: u32,
@@ -85,6 +91,23 @@ pub struct TaskConfig {
     /// on the ground (a tripod earns 56 %); "paper" pays it whole whenever IV.E's test holds
     /// (a tripod passes). A1 runs that led here: docs/stance.md.
     pub success_bonus_test: SuccessTest,
+    /// How an action becomes PD targets: "range" (III.C, the default: each joint's action
+    /// range, around `action_center_posture`) or "delta" (beyond the paper: the measured joint
+    /// angle plus `delta_action_scale` rad per action unit, clamped to the range; MuJoCo
+    /// Playground's getup and HoST act so).
+    pub action_mode: ActionMode,
+    /// With `action_mode = "delta"`: radians per action unit. 0.25 rad a policy step (25 Hz)
+    /// is 6 rad/s, about a humanoid servo's no-load speed (Sigmaban's MX-106: 4.7 rad/s).
+    pub delta_action_scale: f64,
+    /// Beyond the paper: a stand-still reward (MuJoCo Playground's getup), this much times
+    /// exp(-0.5 |a - a_hold|^2) on every step that passes IV.E's success test, where a_hold is
+    /// the action that holds the measured posture (0 with delta actions). 0: off.
+    pub stand_still_reward: f64,
+    /// Beyond the paper: a training episode ends, as a truncation (the value of standing still
+    /// counted), once IV.E's success test has held this many seconds in a row, so the rest of
+    /// the episode's samples go to a new fall (WBC-AGILE ends its get-up episodes after 5 s
+    /// standing). 0: off. Evaluations run their whole 10 s.
+    pub success_hold_seconds: f64,
     /// Beyond the paper: use the robot spec's `[balance]` reflex if it has one (see
     /// `getup_sim::spec::BalanceSpec`). Off replays runs made before the reflex existed.
     pub balance_reflex: bool,
@@ -100,6 +123,14 @@ pub struct TaskConfig {
     pub assist: Assist,
 }
 
+/// How an action becomes PD targets (see `TaskConfig::action_mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActionMode {
+    Range,
+    Delta,
+}
+
 /// A test of standing: IV.E's, or the stance test (see `crate::stance`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -113,6 +144,7 @@ impl Default for TaskConfig {
         TaskConfig {
             policy_hz: 25.0,
             pd_hz: 500.0,
+            physics_steps_per_pd: 1,
             episode_seconds: 10.0,
             state_filter_order: 2,
             state_filter_hz: 10.0,
@@ -134,6 +166,10 @@ impl Default for TaskConfig {
             action_center_slope: Retired::Inert,
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,
+            action_mode: ActionMode::Range,
+            delta_action_scale: 0.25,
+            stand_still_reward: 0.0,
+            success_hold_seconds: 0.0,
             balance_reflex: true,
             motor_model: MotorModel::TorqueSpeed,
             randomize: Randomize::default(),
@@ -148,8 +184,21 @@ impl TaskConfig {
         (self.pd_hz / self.policy_hz).round() as usize
     }
 
+    /// The PD period (s).
     pub fn timestep(&self) -> f64 {
         1.0 / self.pd_hz
+    }
+
+    /// MuJoCo's timestep (s): the PD period over `physics_steps_per_pd`.
+    pub fn physics_timestep(&self) -> f64 {
+        self.timestep() / self.physics_steps_per_pd as f64
+    }
+
+    /// Policy steps the success test must hold in a row to end a training episode early
+    /// (`success_hold_seconds`); None: off.
+    pub fn success_hold_steps(&self) -> Option<usize> {
+        (self.success_hold_seconds > 0.0)
+            .then(|| ((self.success_hold_seconds * self.policy_hz).round() as usize).max(1))
     }
 
     /// Policy steps per episode.
@@ -217,6 +266,23 @@ impl TaskConfig {
                     "`{name}` is no longer a setting (fixed at {fixed}); delete it from the file"
                 ));
             }
+        }
+        if self.physics_steps_per_pd == 0 {
+            return Err("physics_steps_per_pd must be >= 1".into());
+        }
+        for (name, v) in [
+            ("delta_action_scale", self.delta_action_scale),
+            ("stand_still_reward", self.stand_still_reward),
+            ("success_hold_seconds", self.success_hold_seconds),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(format!("{name} ({v}) must be >= 0"));
+            }
+        }
+        if self.action_mode == ActionMode::Delta && !(self.delta_action_scale > 0.0) {
+            return Err(
+                "action_mode = \"delta\" needs delta_action_scale > 0 (rad per action unit)".into(),
+            );
         }
         self.randomize.check()?;
         self.assist.check()?;

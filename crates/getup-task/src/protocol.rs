@@ -85,6 +85,10 @@ pub fn eval_task(policy_task: &TaskConfig, init: &InitMode) -> TaskConfig {
     // training's kept failures.
     task.failed_start_replay = 0.0;
     task.randomize = Default::default();
+    // Judged at the end of the paper's 10 s whatever the training episodes lasted, never
+    // ended early by training's success hold.
+    task.episode_seconds = TaskConfig::default().episode_seconds;
+    task.success_hold_seconds = 0.0;
     if *init == InitMode::Rsi {
         task.rsi_settle_seconds = FALLEN_SETTLE_SECONDS;
     } else {
@@ -126,10 +130,13 @@ mod tests {
     fn evaluation_drops_training_machinery_and_settles_or_jitters_starts() {
         let trained = TaskConfig {
             failed_start_replay: 0.25,
+            episode_seconds: 5.0,
+            success_hold_seconds: 2.0,
             ..TaskConfig::default()
         };
         let rsi = eval_task(&trained, &InitMode::Rsi);
         assert_eq!(rsi.failed_start_replay, 0.0);
+        assert_eq!((rsi.episode_seconds, rsi.success_hold_seconds), (10.0, 0.0));
         assert_eq!(rsi.rsi_settle_seconds, FALLEN_SETTLE_SECONDS);
         let posture = eval_task(&trained, &InitMode::Posture("kneeling".into()));
         assert_eq!(posture.ksi_joint_jitter, POSTURE_JITTER);

@@ -18,8 +18,8 @@
 
 use crate::action_map::JointActionMap;
 use crate::analysis::RunPeaks;
-use crate::config::SuccessTest;
 use crate::config::TaskConfig;
+use crate::config::{ActionMode, SuccessTest};
 use crate::filter::Butterworth;
 use crate::init::InitMode;
 use crate::randomize::Draw;
@@ -126,6 +126,8 @@ pub struct FallRecovery {
     standing_joints: Vec<f64>,
     /// Policy steps in a row, up to now, that the stance test has held.
     stance_streak: usize,
+    /// Policy steps in a row, up to now, that IV.E's success test has held.
+    success_streak: usize,
     /// `reset` found no start that stayed stable: the episode's first step reports it.
     start_failed: bool,
     /// This episode's domain randomisation (`TaskConfig::randomize`), if on.
@@ -239,13 +241,15 @@ impl FallRecovery {
             .posture(&robot.spec.base.standing_posture)
             .map(|p| p.joints.clone())
             .ok_or_else(|| "the spec has no standing posture".to_string())?;
-        let mut world = World::new(robot, cfg.timestep());
+        let mut world = World::new(robot, cfg.physics_timestep());
+        world.set_physics_steps_per_pd(cfg.physics_steps_per_pd);
         world.set_balance_reflex(cfg.balance_reflex);
         world.set_motor_model(cfg.motor_model);
         Ok(FallRecovery {
             action_maps,
             standing_joints,
             stance_streak: 0,
+            success_streak: 0,
             start_failed: false,
             draw: None,
             noise_rng: ChaCha8Rng::seed_from_u64(0),
@@ -348,16 +352,35 @@ impl FallRecovery {
             .collect()
     }
 
-    /// Maps an action in (-1, 1) onto the joint's action range [lo, hi] as a target angle:
-    /// -1 -> lo, 0 -> the centre, +1 -> hi (see `TaskConfig::action_center_posture` and
-    /// `TaskConfig::action_center_slope`).
+    /// Maps an action in (-1, 1) onto a target angle. With range actions (III.C) onto the
+    /// joint's action range [lo, hi]: -1 -> lo, 0 -> the centre, +1 -> hi (see
+    /// `TaskConfig::action_center_posture`); with delta actions onto the joint's measured angle
+    /// plus `delta_action_scale` per unit, clamped to [lo, hi].
     pub fn action_to_target(&self, joint: usize, a: f64) -> f64 {
-        self.action_maps[joint].to_target(a)
+        let map = &self.action_maps[joint];
+        match self.cfg.action_mode {
+            ActionMode::Range => map.to_target(a),
+            ActionMode::Delta => {
+                (self.joint_angle(joint) + a * self.cfg.delta_action_scale).clamp(map.lo, map.hi)
+            }
+        }
     }
 
-    /// The inverse of [`Self::action_to_target`]: an angle in action space (clipped to [-1, 1]).
+    /// The inverse of [`Self::action_to_target`] in the current state: the action that
+    /// commands the angle `q` (clipped to [-1, 1]).
     pub fn target_to_action(&self, joint: usize, q: f64) -> f64 {
-        self.action_maps[joint].to_action(q)
+        match self.cfg.action_mode {
+            ActionMode::Range => self.action_maps[joint].to_action(q),
+            ActionMode::Delta => {
+                ((q - self.joint_angle(joint)) / self.cfg.delta_action_scale).clamp(-1.0, 1.0)
+            }
+        }
+    }
+
+    /// The measured angle of a joint (rad, spec joint order).
+    fn joint_angle(&self, joint: usize) -> f64 {
+        let j = &self.world.robot.joints[joint];
+        self.world.data().qpos()[j.qpos]
     }
 
     /// From now on, records each joint's peak |torque|, |velocity| and |power| over every
@@ -466,6 +489,24 @@ impl FallRecovery {
             &self.reward_inputs(),
         );
         let success = self.status().success;
+        if self.cfg.stand_still_reward > 0.0 {
+            // exp(-0.5 |a - a_hold|^2), a_hold the action holding the measured posture.
+            let mut hold = vec![0.0f32; action.len()];
+            self.action_reference(&mut hold);
+            let off: f64 = action
+                .iter()
+                .zip(&hold)
+                .map(|(&a, &h)| (a as f64 - h as f64).powi(2))
+                .sum();
+            let paid = if success {
+                self.cfg.stand_still_reward * (-0.5 * off).exp()
+            } else {
+                0.0
+            };
+            self.last_reward.terms.push(("stand_still", paid));
+            self.last_reward.total += paid;
+        }
+        self.success_streak = if success { self.success_streak + 1 } else { 0 };
         let stance = self.stance_inputs_given(success);
         self.stance_streak = if stance.holds() {
             self.stance_streak + 1
@@ -490,7 +531,11 @@ impl FallRecovery {
         self.cfg
             .randomize
             .add_noise(&self.layout, &mut self.noise_rng, obs);
-        let truncated = self.steps >= self.cfg.episode_steps();
+        let held = self
+            .cfg
+            .success_hold_steps()
+            .is_some_and(|n| self.success_streak >= n);
+        let truncated = self.steps >= self.cfg.episode_steps() || held;
         if truncated {
             self.end_episode(success);
         }

@@ -202,6 +202,7 @@ impl FallRecovery {
         self.filtered.copy_from_slice(&self.raw);
         self.steps = 0;
         self.stance_streak = 0;
+        self.success_streak = 0;
         self.last_reward = RewardTerms::default();
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
