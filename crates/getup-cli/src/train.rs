@@ -217,12 +217,13 @@ pub fn train(
         cfg: &cfg,
         robot: &robot,
         out,
-        validation,
+        validation: Some(validation),
         rows,
         stop_when,
         assist: None,
         bar,
         bar_visible,
+        seconds_left: 0.0,
     };
     stop_on_signals();
     let end = getup_rl::runner::run(&mut learner, &plan, start, &mut hooks, &STOP)

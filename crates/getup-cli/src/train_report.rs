@@ -4,6 +4,7 @@
 use crate::run_config::{TrainConfig, write_file_atomically};
 use crate::run_plots::{plot_curve, plot_postures};
 use crate::train::StopWhen;
+use getup_rl::runner::Measurement;
 use getup_rl::{Learner, RunHooks, Trained, Verdict};
 use getup_task::FallRecovery;
 use getup_task::curve::{CurveRow, curve_csv, fixed_falls_share, score};
@@ -23,7 +24,8 @@ pub struct FallRecoveryRun<'a> {
     pub cfg: &'a TrainConfig,
     pub robot: &'a getup_sim::Robot,
     pub out: &'a Path,
-    pub validation: Validation,
+    /// The validation's environments; away with a measure while it runs.
+    pub validation: Option<Validation>,
     /// The curve so far (the whole run's, across resumes).
     pub rows: Vec<CurveRow>,
     pub stop_when: StopWhen,
@@ -32,10 +34,13 @@ pub struct FallRecoveryRun<'a> {
     pub bar: ProgressBar,
     /// The bar draws only on a terminal: a run's log (nohup, CI) gets a line per episode.
     pub bar_visible: bool,
+    /// What the budget had left when the last episode was trained (for its line).
+    pub seconds_left: f64,
 }
 
 impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
     type Score = Score;
+    type Measured = (Validation, Measured);
 
     fn before_episode(&mut self, learner: &mut Learner<FallRecovery>, _episode: usize) {
         self.assist = self.assist_level();
@@ -46,33 +51,58 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
         }
     }
 
-    fn after_episode(
+    fn trained(&mut self, learner: &Learner<FallRecovery>, trained: Trained) {
+        let row = self.row(learner, &trained);
+        self.seconds_left = trained.seconds_left;
+        self.rows.push(row);
+    }
+
+    fn measure(
         &mut self,
-        learner: &mut Learner<FallRecovery>,
-        trained: Trained,
+        learner: &Learner<FallRecovery>,
         best: Option<Score>,
-    ) -> Result<Verdict<Score>, String> {
-        let sampler = learner.sac.deployed_sampler();
-        let normalizer = &learner.normalizer;
-        let policy = || {
-            let mut actor = sampler.clone();
-            let mut x = Vec::new();
-            move |obs: &[f32]| {
-                x.clear();
-                x.extend_from_slice(obs);
-                normalizer.apply(&mut x);
-                actor.act(&x, 1, true)
-            }
-        };
-        let measured = self
+    ) -> Measurement<(Validation, Measured)> {
+        let mut validation = self
             .validation
-            .measure(policy, best.map(|b| b.0), self.stop_when.success);
-        let row = self.row(learner, &trained, measured);
-        let message = message(
-            &row,
-            self.validation.posture_names().len(),
-            trained.seconds_left,
-        );
+            .take()
+            .expect("the validation is back before the next measure");
+        let sampler = learner.sac.deployed_sampler();
+        let normalizer = learner.normalizer.clone();
+        let goal = self.stop_when.success;
+        Box::new(move || {
+            let policy = || {
+                let (mut actor, normalizer) = (sampler.clone(), &normalizer);
+                let mut x = Vec::new();
+                move |obs: &[f32]| {
+                    x.clear();
+                    x.extend_from_slice(obs);
+                    normalizer.apply(&mut x);
+                    actor.act(&x, 1, true)
+                }
+            };
+            let measured = validation.measure(policy, best.map(|b| b.0), goal);
+            (validation, measured)
+        })
+    }
+
+    fn judge(
+        &mut self,
+        (validation, m): (Validation, Measured),
+        wall_seconds: f64,
+    ) -> Result<Verdict<Score>, String> {
+        self.validation = Some(validation);
+        let postures = self.validation.as_ref().map_or(0, |v| v.posture_names().len());
+        let row = self.rows.last_mut().expect("judged after it was trained");
+        row.wall_seconds = wall_seconds;
+        row.test_return = m.test_return;
+        row.test_success = m.test_success;
+        row.validation_success = m.falls;
+        row.posture_success = m.postures;
+        row.stood_from = (postures > 0).then(|| m.stood_from.join(" "));
+        row.confirmed_success = m.confirmed;
+        row.falls_on_all_feet = m.falls_on_all_feet;
+        let row = row.clone();
+        let message = message(&row, postures, self.seconds_left);
         if !self.bar_visible {
             let minutes = row.wall_seconds / 60.0;
             eprintln!("{minutes:.1} min, episode {}: {message}", row.episode);
@@ -84,7 +114,6 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
                     .is_some_and(|s| s >= goal)
             });
         let score = best_score(&row);
-        self.rows.push(row);
         self.bar.set_position(self.rows.len() as u64);
         self.record().map_err(|e| format!("{e:#}"))?;
         Ok(Verdict { score, stop })
@@ -130,11 +159,11 @@ impl FallRecoveryRun<'_> {
         })
     }
 
-    fn row(&self, learner: &Learner<FallRecovery>, trained: &Trained, m: Measured) -> CurveRow {
+    /// An episode's row from its training; the measure's columns are filled by `judge`.
+    fn row(&self, learner: &Learner<FallRecovery>, trained: &Trained) -> CurveRow {
         let stats = &trained.stats;
         let n = stats.episode_returns.len().max(1) as f64;
         let u = stats.last_update.unwrap_or_default();
-        let postures = self.validation.posture_names();
         CurveRow {
             episode: trained.episode,
             transitions: learner.transitions,
@@ -142,13 +171,13 @@ impl FallRecoveryRun<'_> {
             wall_seconds: trained.wall_seconds,
             train_return: stats.episode_returns.iter().sum::<f64>() / n,
             train_success: stats.episode_successes.iter().filter(|s| **s).count() as f64 / n,
-            test_return: m.test_return,
-            test_success: m.test_success,
-            validation_success: m.falls,
-            posture_success: m.postures,
-            stood_from: (!postures.is_empty()).then(|| m.stood_from.join(" ")),
-            confirmed_success: m.confirmed,
-            falls_on_all_feet: m.falls_on_all_feet,
+            test_return: f64::NAN,
+            test_success: false,
+            validation_success: None,
+            posture_success: None,
+            stood_from: None,
+            confirmed_success: None,
+            falls_on_all_feet: None,
             unstable_episodes: Some(stats.unstable),
             assist: self.assist,
             kept_failed_starts: (self.cfg.task.failed_start_replay > 0.0).then(|| {
@@ -171,7 +200,7 @@ impl FallRecoveryRun<'_> {
         let csv = curve_csv(&self.rows).map_err(anyhow::Error::msg)?;
         write_file_atomically(&self.out.join("curve.csv"), &csv)?;
         plot_curve(&self.out.join("curve.png"), &self.cfg.robot, &self.rows)?;
-        let postures = self.validation.posture_names();
+        let postures = self.validation.as_ref().map_or(&[][..], |v| v.posture_names());
         if !postures.is_empty() {
             plot_postures(
                 &self.out.join("stood-from.png"),
