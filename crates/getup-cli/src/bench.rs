@@ -180,7 +180,8 @@ pub fn bench(robots: &[String], seconds: f64) -> Result<()> {
 /// robot's recipe, seed 0): the wall-clock, samples and updates to the first successful test
 /// rollout and to a policy that stands from 90 % of the run's fixed seeded validation falls, as
 /// `getup train --robot R --until-success 0.9 --minutes <budget>` measures them, in scratch
-/// folders removed afterwards; then that policy's success over 60 evaluation falls (`getup eval
+/// folders removed afterwards; then the run's last policy's success over 60 evaluation falls
+/// (the episode after: it trained while the 90 % episode was measured; `getup eval
 /// --runs 60`). `repeats` trains each robot that many times (the same seed: the same episodes,
 /// only the wall-clock differs) and reports the median minutes, with the machine's load.
 pub fn end_to_end(robots: &[String], budget_minutes: f64, repeats: usize) -> Result<()> {
@@ -192,7 +193,7 @@ pub fn end_to_end(robots: &[String], budget_minutes: f64, repeats: usize) -> Res
             println!(
                 "end to end ({robot}, {}, seed 0, {budget_minutes} min budget, run {repeat} of \
                  {repeats}, load {load} -> {}): first stand: {}; 90 % of {} fixed falls: {}; \
-                 that policy: {}",
+                 the last policy: {}",
                 run.init,
                 load_average(),
                 run.first.as_ref().map_or("none".into(), Reached::describe),
@@ -200,8 +201,8 @@ pub fn end_to_end(robots: &[String], budget_minutes: f64, repeats: usize) -> Res
                 run.ninety
                     .as_ref()
                     .map_or("not reached".into(), Reached::describe),
-                run.eval60.map_or("-".into(), |(ok, feet)| format!(
-                    "{ok}/60 random falls ({feet}/60 on all feet)"
+                run.eval60.map_or("-".into(), |(episode, ok, feet)| format!(
+                    "episode {episode}, {ok}/60 random falls ({feet}/60 on all feet)"
                 )),
             );
             minutes.push((run.first.map(|r| r.minutes), run.ninety.map(|r| r.minutes)));
@@ -262,8 +263,8 @@ struct EndToEnd {
     falls: usize,
     first: Option<Reached>,
     ninety: Option<Reached>,
-    /// The last policy's successes and stance passes over 60 evaluation falls.
-    eval60: Option<(usize, usize)>,
+    /// The last policy's episode, successes and stance passes over 60 evaluation falls.
+    eval60: Option<(usize, usize, usize)>,
 }
 
 fn end_to_end_once(robot: &str, budget_minutes: f64) -> Result<EndToEnd> {
@@ -296,7 +297,9 @@ fn end_to_end_once(robot: &str, budget_minutes: f64) -> Result<EndToEnd> {
                 getup_task::curve::fixed_falls_share(r, confirm_falls).is_some_and(|s| s >= 0.9)
             })
             .map(Reached::of);
-        // Training stops at the episode that reached 90 %: its last policy is that policy.
+        // Training stops one episode after the one that reached 90 % (its measure ran beside
+        // the next episode's training): the last policy is that next episode's.
+        let last = rows.last().map_or(0, |r| r.episode);
         let eval60 = match &ninety {
             Some(_) => {
                 let setup = crate::eval::EvalSetup {
@@ -305,7 +308,7 @@ fn end_to_end_once(robot: &str, budget_minutes: f64) -> Result<EndToEnd> {
                     randomize: None,
                 };
                 let s = crate::eval::evaluate_policies(&[out.join("policy")], 60, &setup)?;
-                Some((s.successes, s.on_all_feet))
+                Some((last, s.successes, s.on_all_feet))
             }
             None => None,
         };

@@ -91,7 +91,10 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
         wall_seconds: f64,
     ) -> Result<Verdict<Score>, String> {
         self.validation = Some(validation);
-        let postures = self.validation.as_ref().map_or(0, |v| v.posture_names().len());
+        let postures = self
+            .validation
+            .as_ref()
+            .map_or(0, |v| v.posture_names().len());
         let row = self.rows.last_mut().expect("judged after it was trained");
         row.wall_seconds = wall_seconds;
         row.test_return = m.test_return;
@@ -200,7 +203,10 @@ impl FallRecoveryRun<'_> {
         let csv = curve_csv(&self.rows).map_err(anyhow::Error::msg)?;
         write_file_atomically(&self.out.join("curve.csv"), &csv)?;
         plot_curve(&self.out.join("curve.png"), &self.cfg.robot, &self.rows)?;
-        let postures = self.validation.as_ref().map_or(&[][..], |v| v.posture_names());
+        let postures = self
+            .validation
+            .as_ref()
+            .map_or(&[][..], |v| v.posture_names());
         if !postures.is_empty() {
             plot_postures(
                 &self.out.join("stood-from.png"),

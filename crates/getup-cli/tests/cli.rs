@@ -468,8 +468,8 @@ fn bench_reports_every_figure_for_each_robot() {
         "that floor",
         "policy inference",
         "replay buffer",
-        "end to end (spotmicro, KSI, seed 0, 0.001 min budget): first stand: none; 90 % of 32 \
-         fixed falls: not reached",
+        "end to end (spotmicro, ksi+rsi, seed 0, 0.001 min budget, run 1 of 1, load ",
+        "first stand: none; 90 % of 32 fixed falls: not reached; the last policy: -",
     ] {
         assert!(text.contains(needle), "no '{needle}' in\n{text}");
     }
