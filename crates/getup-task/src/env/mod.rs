@@ -490,15 +490,17 @@ impl FallRecovery {
         );
         let success = self.status().success;
         if self.cfg.stand_still_reward > 0.0 {
-            // exp(-0.5 |a - a_hold|^2), a_hold the action holding the measured posture.
-            let mut hold = vec![0.0f32; action.len()];
-            self.action_reference(&mut hold);
-            let off: f64 = action
-                .iter()
-                .zip(&hold)
-                .map(|(&a, &h)| (a as f64 - h as f64).powi(2))
-                .sum();
+            // exp(-0.5 |a - a_hold|^2), a_hold the action holding the measured posture (what
+            // `action_reference` gives), computed in place: this runs every step.
             let paid = if success {
+                let off: f64 = action
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &a)| {
+                        let hold = self.target_to_action(i, self.joint_angle(i)) as f32;
+                        (a as f64 - hold as f64).powi(2)
+                    })
+                    .sum();
                 self.cfg.stand_still_reward * (-0.5 * off).exp()
             } else {
                 0.0
