@@ -103,6 +103,12 @@ pub struct TaskConfig {
     /// exp(-0.5 |a - a_hold|^2) on every step that passes IV.E's success test, where a_hold is
     /// the action that holds the measured posture (0 with delta actions). 0: off.
     pub stand_still_reward: f64,
+    /// Beyond the paper: a posture reward, this much times the stance bonus's shape
+    /// (`StanceInputs::posture_closeness` x the share of feet down, squared) on every step whose
+    /// base is upright (roll and pitch within `success_max_tilt`), standing or not yet, so that
+    /// the legs are pulled toward the standing posture while the robot rises, where the feet
+    /// are placed (MuJoCo Playground's getup pays its posture term on upright steps). 0: off.
+    pub posture_reward: f64,
     /// Beyond the paper: a training episode ends, as a truncation (the value of standing still
     /// counted), once IV.E's success test has held this many seconds in a row, so the rest of
     /// the episode's samples go to a new fall (WBC-AGILE ends its get-up episodes after 5 s
@@ -169,6 +175,7 @@ impl Default for TaskConfig {
             action_mode: ActionMode::Range,
             delta_action_scale: 0.25,
             stand_still_reward: 0.0,
+            posture_reward: 0.0,
             success_hold_seconds: 0.0,
             balance_reflex: true,
             motor_model: MotorModel::TorqueSpeed,
@@ -273,6 +280,7 @@ impl TaskConfig {
         for (name, v) in [
             ("delta_action_scale", self.delta_action_scale),
             ("stand_still_reward", self.stand_still_reward),
+            ("posture_reward", self.posture_reward),
             ("success_hold_seconds", self.success_hold_seconds),
         ] {
             if !(v >= 0.0 && v.is_finite()) {

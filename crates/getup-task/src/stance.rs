@@ -28,6 +28,9 @@ pub struct StanceInputs {
     pub joint_offset: f64,
     /// Root mean square of q - q_standing over the joints (rad).
     pub joint_rms: f64,
+    /// Root mean square of the commanded PD targets' offsets from q_standing (rad): what the
+    /// action asks for, which the critic sees directly.
+    pub target_rms: f64,
     /// Share of the feet on the ground.
     pub feet_down: f64,
     /// Base linear speed (m/s) and angular speed (rad/s).
@@ -36,15 +39,17 @@ pub struct StanceInputs {
 }
 
 impl StanceInputs {
-    /// How near the joints are to the standing posture, in (0, 1]: the RBF of eq. (4),
-    /// exp(-2 (rms / `POSTURE_BONUS_WIDTH`)^2), 1 at the posture, 0.36 at 0.5 rad rms. It shapes
-    /// the stance bonus (`TaskConfig::success_bonus_test`). Measured on A1 (65-95 episodes
-    /// each): a bonus paid only when the whole stance test held was never earned; one shaped
+    /// How near the joints and their commanded targets are to the standing posture, in
+    /// (0, 1]: the product of two RBFs of eq. (4), exp(-2 (rms / `POSTURE_BONUS_WIDTH`)^2) of
+    /// the measured joints' rms offset and the same of the targets', 1 at the posture. It shapes
+    /// the stance bonus (`TaskConfig::success_bonus_test`). Measured on A1 (docs/stance.md,
+    /// runs 1-9): a bonus paid only when the whole stance test held was never earned; one shaped
     /// by the posture alone left a foot in the air; one gated on every foot down with an RBF as
-    /// narrow as the stance tolerance (0.02 at the 0.48 rad rms the policy stood at) gave no
-    /// pull towards the posture.
+    /// narrow as the stance tolerance gave no pull towards the posture; the measured joints
+    /// alone left 0.43 rad rms, with the targets' RBF too 0.27.
     pub fn posture_closeness(&self) -> f64 {
-        (-2.0 * (self.joint_rms / POSTURE_BONUS_WIDTH).powi(2)).exp()
+        let rbf = |rms: f64| (-2.0 * (rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
+        rbf(self.joint_rms) * rbf(self.target_rms)
     }
 
     /// The stance holds in this state.
@@ -72,6 +77,7 @@ mod tests {
             all_feet_down: true,
             joint_offset: 0.1,
             joint_rms: 0.05,
+            target_rms: 0.0,
             feet_down: 1.0,
             speed: 0.01,
             turn_rate: 0.01,
@@ -114,5 +120,12 @@ mod tests {
         assert_eq!(at(0.0).posture_closeness(), 1.0);
         assert!((at(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
         assert!(at(0.1).posture_closeness() > at(0.2).posture_closeness());
+        let aimed = |rms: f64| StanceInputs {
+            joint_rms: 0.0,
+            target_rms: rms,
+            ..standing()
+        };
+        assert!(aimed(0.1).posture_closeness() > aimed(0.2).posture_closeness());
+        assert!((aimed(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
     }
 }

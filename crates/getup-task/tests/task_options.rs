@@ -161,3 +161,39 @@ fn physics_under_the_pd_rate_keeps_time_and_stands_the_same() {
         .contains("physics_steps_per_pd")
     );
 }
+
+#[test]
+fn the_posture_reward_is_paid_upright_by_closeness_and_not_lying() {
+    let cfg = TaskConfig {
+        posture_reward: 0.5,
+        ..TaskConfig::default()
+    };
+    let term = |e: &FallRecovery| {
+        e.last_reward()
+            .terms
+            .iter()
+            .find(|t| t.0 == "posture")
+            .expect("a posture term")
+            .1
+    };
+    let (mut e, mut obs) = standing(cfg.clone());
+    let mut still = vec![0.0f32; e.act_dim()];
+    for _ in 0..5 {
+        assert!(e.action_reference(&mut still));
+        e.step(&still, &mut obs);
+    }
+    let at_posture = term(&e);
+    assert!(at_posture > 0.4 && at_posture <= 0.5, "{at_posture}");
+    // Targets far from the posture: less, while still upright.
+    let mut bent = still.clone();
+    bent.iter_mut().for_each(|a| *a = (*a + 0.5).min(1.0));
+    e.step(&bent, &mut obs);
+    let bent_paid = term(&e);
+    assert!(bent_paid < at_posture * 0.95, "{bent_paid} vs {at_posture}");
+    // Lying on its back: not upright, nothing.
+    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
+    lying.reset(0, &mut obs);
+    let hold = lying.hold_action();
+    lying.step(&hold, &mut obs);
+    assert_eq!(term(&lying), 0.0);
+}

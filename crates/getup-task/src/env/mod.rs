@@ -488,7 +488,8 @@ impl FallRecovery {
             self.reward_targets(),
             &self.reward_inputs(),
         );
-        let success = self.status().success;
+        let status = self.status();
+        let success = status.success;
         if self.cfg.stand_still_reward > 0.0 {
             // exp(-0.5 |a - a_hold|^2), a_hold the action holding the measured posture (what
             // `action_reference` gives), computed in place: this runs every step.
@@ -515,6 +516,20 @@ impl FallRecovery {
         } else {
             0
         };
+        if self.cfg.posture_reward > 0.0 {
+            let tilt = self.cfg.success_max_tilt;
+            let upright = status.roll.abs() < tilt && status.pitch.abs() < tilt;
+            let paid = if upright {
+                self.cfg.posture_reward
+                    * stance.posture_closeness()
+                    * stance.feet_down
+                    * stance.feet_down
+            } else {
+                0.0
+            };
+            self.last_reward.terms.push(("posture", paid));
+            self.last_reward.total += paid;
+        }
         if self.cfg.success_bonus > 0.0 {
             let earned = match (success, self.cfg.success_bonus_test) {
                 (false, _) => 0.0,

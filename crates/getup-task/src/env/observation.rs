@@ -70,6 +70,14 @@ impl FallRecovery {
             .map(|(a, b)| (a - b).abs());
         let joint_offset = offsets.clone().fold(0.0f64, f64::max);
         let joint_rms = (offsets.map(|d| d * d).sum::<f64>() / q.len().max(1) as f64).sqrt();
+        let target_rms = (self
+            .commanded
+            .iter()
+            .zip(&self.standing_joints)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / q.len().max(1) as f64)
+            .sqrt();
         let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         StanceInputs {
             success,
@@ -78,6 +86,7 @@ impl FallRecovery {
                 / r.feet.len().max(1) as f64,
             joint_offset,
             joint_rms,
+            target_rms,
             speed: norm(w.base_linear_velocity_world()),
             turn_rate: norm(w.base_angular_velocity_body()),
         }
