@@ -58,6 +58,8 @@ pub struct EvalSummary {
     /// Runs whose simulation blew up (ended there, counted as failures).
     pub unstable: usize,
     pub mean_first_success_s: Option<f64>,
+    /// Why the runs that stood by IV.E failed the stance test, from their last states.
+    pub stance_misses: StanceMisses,
     /// With a push: the share of runs standing at the push that fell.
     pub fall_rate: Option<f64>,
     pub results: Vec<RunResult>,
@@ -244,8 +246,80 @@ pub fn evaluate_policies(
         mean_first_success_s: (!firsts.is_empty())
             .then(|| firsts.iter().sum::<f64>() / firsts.len() as f64),
         fall_rate,
+        stance_misses: {
+            let names: Vec<String> = flat.spec.joints.iter().map(|j| j.name.clone()).collect();
+            let standing = flat
+                .spec
+                .posture(&flat.spec.base.standing_posture)
+                .map(|p| p.joints.clone())
+                .unwrap_or_default();
+            StanceMisses::of(&all, &names, &standing)
+        },
         results: all,
     })
+}
+
+/// What kept IV.E's stands off the stance test, judged in each one's last state: a reader's
+/// first question when `on all feet` lags the success rate.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct StanceMisses {
+    /// Runs that stood by IV.E but failed the stance test.
+    pub runs: usize,
+    /// Of those, ending with a foot off the ground.
+    pub foot_up: usize,
+    /// Ending with some joint beyond the tolerance of the standing posture.
+    pub joint_off: usize,
+    /// Ending with the base moving or turning faster than standing still allows.
+    pub moving: usize,
+    /// The joint most often furthest from standing in those runs, how often, and its mean
+    /// offset there (rad).
+    pub worst_joint: Option<(String, usize, f64)>,
+}
+
+impl StanceMisses {
+    fn of(results: &[RunResult], joint_names: &[String], standing: &[f64]) -> StanceMisses {
+        use getup_task::stance::{STANCE_JOINT_TOLERANCE, STANCE_MAX_SPEED, STANCE_MAX_TURN_RATE};
+        let missed: Vec<&RunResult> = results
+            .iter()
+            .filter(|r| r.success && !r.on_all_feet)
+            .collect();
+        let mut worst = vec![(0usize, 0.0f64); joint_names.len()];
+        for r in &missed {
+            let far = r
+                .last_joints
+                .iter()
+                .zip(standing)
+                .map(|(q, s)| (q - s).abs())
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((j, d)) = far
+                && j < worst.len()
+            {
+                worst[j].0 += 1;
+                worst[j].1 += d;
+            }
+        }
+        let worst_joint = worst
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| w.0 > 0)
+            .max_by_key(|(_, w)| w.0)
+            .map(|(j, w)| (joint_names[j].clone(), w.0, w.1 / w.0 as f64));
+        let s = |r: &&&RunResult| r.last_state;
+        StanceMisses {
+            runs: missed.len(),
+            foot_up: missed.iter().filter(|r| !s(r).all_feet_down).count(),
+            joint_off: missed
+                .iter()
+                .filter(|r| s(r).joint_offset > STANCE_JOINT_TOLERANCE)
+                .count(),
+            moving: missed
+                .iter()
+                .filter(|r| s(r).speed > STANCE_MAX_SPEED || s(r).turn_rate > STANCE_MAX_TURN_RATE)
+                .count(),
+            worst_joint,
+        }
+    }
 }
 
 /// The robot for one run: on flat ground, or on this run's own terrain.
@@ -329,4 +403,59 @@ fn run_episode(
         standing_at_push,
         fell_after_push: standing_at_push.map(|up| up && fell),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use getup_task::stance::StanceInputs;
+
+    fn run(success: bool, on_all_feet: bool, feet: bool, joints: [f64; 2]) -> RunResult {
+        let standing = [0.0, 1.0];
+        let offset = (joints[0] - standing[0])
+            .abs()
+            .max((joints[1] - standing[1]).abs());
+        RunResult {
+            policy: "p".into(),
+            start_seed: 0,
+            start: "random fall".into(),
+            success,
+            on_all_feet,
+            unstable: false,
+            last_state: StanceInputs {
+                success,
+                all_feet_down: feet,
+                joint_offset: offset,
+                joint_rms: offset,
+                target_rms: 0.0,
+                feet_down: if feet { 1.0 } else { 0.5 },
+                speed: 0.0,
+                turn_rate: 0.0,
+            },
+            last_joints: joints.to_vec(),
+            randomization: None,
+            first_success_s: Some(1.0),
+            final_height: 0.3,
+            episode_return: 0.0,
+            standing_at_push: None,
+            fell_after_push: None,
+        }
+    }
+
+    #[test]
+    fn stance_misses_name_the_cause_and_the_furthest_joint() {
+        let names = ["hip".to_string(), "knee".to_string()];
+        let results = [
+            run(true, true, true, [0.0, 1.0]),   // on all feet: not a miss
+            run(false, false, true, [2.0, 1.0]), // fell: not a stand
+            run(true, false, true, [0.1, 1.6]),  // knee 0.6 off
+            run(true, false, true, [0.0, 1.8]),  // knee 0.8 off
+            run(true, false, false, [0.5, 1.1]), // foot up, hip 0.5 off
+        ];
+        let m = StanceMisses::of(&results, &names, &[0.0, 1.0]);
+        assert_eq!((m.runs, m.foot_up, m.joint_off, m.moving), (3, 1, 3, 0));
+        let (joint, n, mean) = m.worst_joint.unwrap();
+        assert_eq!((joint.as_str(), n), ("knee", 2));
+        assert!((mean - 0.7).abs() < 1e-9, "{mean}");
+    }
 }

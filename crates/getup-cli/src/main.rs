@@ -247,6 +247,24 @@ fn run(cli: Cli) -> Result<()> {
                 getup_task::stance::STANCE_JOINT_TOLERANCE,
                 getup_task::stance::STANCE_SECONDS,
             );
+            let m = &summary.stance_misses;
+            if m.runs > 0 {
+                println!(
+                    "{}: of the {} stands off the stance test, at the end {} had a foot up, {} a \
+                     joint beyond {:.2} rad, {} the base moving{}",
+                    summary.robot,
+                    m.runs,
+                    m.foot_up,
+                    m.joint_off,
+                    getup_task::stance::STANCE_JOINT_TOLERANCE,
+                    m.moving,
+                    m.worst_joint
+                        .as_ref()
+                        .map_or(String::new(), |(j, n, d)| format!(
+                            "; furthest from standing: {j} in {n} ({d:.2} rad on average)"
+                        ))
+                );
+            }
             if summary.unstable > 0 {
                 let seeds: Vec<String> = summary
                     .results
