@@ -17,6 +17,9 @@ pub const STANCE_MAX_TURN_RATE: f64 = 0.5;
 /// The RMS joint offset (rad) at which the stance bonus's pull towards the standing posture has
 /// fallen to exp(-2): wide, so that a policy standing in another posture still feels it.
 pub const POSTURE_BONUS_WIDTH: f64 = 0.7;
+/// The largest joint offset (rad) at which the stance bonus's ramp on the worst joint reaches
+/// zero; it is whole from `STANCE_JOINT_TOLERANCE` down.
+pub const POSTURE_BONUS_RAMP_END: f64 = 1.2;
 
 /// What the stance test looks at in one state.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -49,7 +52,17 @@ impl StanceInputs {
     /// alone left 0.43 rad rms, with the targets' RBF too 0.27.
     pub fn posture_closeness(&self) -> f64 {
         let rbf = |rms: f64| (-2.0 * (rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
-        rbf(self.joint_rms) * rbf(self.target_rms)
+        rbf(self.joint_rms) * rbf(self.target_rms) * self.worst_joint_ramp()
+    }
+
+    /// 1 while the joint furthest from standing is within the stance test's tolerance, falling
+    /// linearly to 0 at `POSTURE_BONUS_RAMP_END`: the RMS lets one joint stay far off (A1 runs
+    /// 6-8 stood with one calf or hip 0.6 rad out, 0.27 rad rms), an RBF on the worst joint
+    /// gave no gradient so far out (run 9), a ramp keeps one all the way.
+    pub fn worst_joint_ramp(&self) -> f64 {
+        ((POSTURE_BONUS_RAMP_END - self.joint_offset)
+            / (POSTURE_BONUS_RAMP_END - STANCE_JOINT_TOLERANCE))
+            .clamp(0.0, 1.0)
     }
 
     /// The stance holds in this state.
@@ -127,5 +140,19 @@ mod tests {
         };
         assert!(aimed(0.1).posture_closeness() > aimed(0.2).posture_closeness());
         assert!((aimed(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
+        let worst = |d: f64| StanceInputs {
+            joint_offset: d,
+            ..standing()
+        };
+        assert_eq!(worst(0.1).worst_joint_ramp(), 1.0);
+        assert_eq!(worst(STANCE_JOINT_TOLERANCE).worst_joint_ramp(), 1.0);
+        assert!(
+            (worst(0.5 * (STANCE_JOINT_TOLERANCE + POSTURE_BONUS_RAMP_END)).worst_joint_ramp()
+                - 0.5)
+                .abs()
+                < 1e-12
+        );
+        assert_eq!(worst(POSTURE_BONUS_RAMP_END + 0.1).worst_joint_ramp(), 0.0);
+        assert!(worst(0.6).posture_closeness() < worst(0.4).posture_closeness());
     }
 }
