@@ -252,6 +252,11 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
                  to 0 at velocity_limit (the no-load speed), in both directions"
             }
             getup_sim::MotorModel::Clip => "clip: |tau| <= torque_limit at any speed",
+            getup_sim::MotorModel::DcBrake => {
+                "dc-brake: the torque-speed line carried past velocity_limit, where it brakes \
+                 (torque_limit x (1 - speed / velocity_limit), capped at torque_limit), in both \
+                 directions"
+            }
         }
         .into(),
         kinematics: kin,
@@ -264,6 +269,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
                 match task.motor_model {
                     getup_sim::MotorModel::TorqueSpeed => "torque-speed",
                     getup_sim::MotorModel::Clip => "clip",
+                    getup_sim::MotorModel::DcBrake => "dc-brake",
                 },
                 if task.randomize == Default::default() {
                     ", no domain randomisation"

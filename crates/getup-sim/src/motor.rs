@@ -17,6 +17,11 @@ pub enum MotorModel {
     TorqueSpeed,
     /// Torque clipped to +/- the limit at any speed.
     Clip,
+    /// The torque-speed line carried on past the no-load speed: a joint that gravity or
+    /// momentum drives faster than its motor's no-load speed feels the back-EMF brake it
+    /// (a DC motor at full voltage gives stall torque x (1 - speed / no-load speed), negative
+    /// beyond it), capped at the peak torque, whatever the PD asks.
+    DcBrake,
 }
 
 /// One joint's actuator limits, from the robot spec.
@@ -51,8 +56,25 @@ impl MotorLimits {
         let cap = match model {
             MotorModel::Clip => self.torque,
             MotorModel::TorqueSpeed => self.available(wanted, speed),
+            MotorModel::DcBrake => return self.deliver_dc(wanted, speed),
         };
         wanted.clamp(-cap, cap)
+    }
+
+    /// The torque range at `speed` on the full line (both quadrants), then `wanted` within it.
+    fn deliver_dc(&self, wanted: f64, speed: f64) -> f64 {
+        let (w0, w1) = (self.full_torque_speed, self.no_load_speed);
+        // The share of the peak torque available in the positive direction at signed speed v.
+        let forward = |v: f64| {
+            if v <= w0 {
+                1.0
+            } else {
+                ((w1 - v) / (w1 - w0)).clamp(-1.0, 1.0)
+            }
+        };
+        let hi = self.torque * forward(speed);
+        let lo = -self.torque * forward(-speed);
+        wanted.clamp(lo, hi)
     }
 }
 
@@ -97,6 +119,22 @@ mod tests {
         assert_eq!(knee.deliver(m, 100.0, 10.0), 33.5);
         assert!((knee.deliver(m, 100.0, 15.5) - 16.75).abs() < 1e-12);
         assert_eq!(knee.deliver(m, 100.0, 21.0), 0.0);
+    }
+
+    #[test]
+    fn past_its_no_load_speed_a_dc_motor_brakes_whatever_is_asked() {
+        let m = MotorModel::DcBrake;
+        // Below the no-load speed the same line as `TorqueSpeed`.
+        assert!((A1.deliver(m, 100.0, 10.5) - 16.75).abs() < 1e-12);
+        assert_eq!(A1.deliver(m, -100.0, 10.5), -33.5);
+        assert_eq!(A1.deliver(m, 5.0, 10.5), 5.0);
+        // Past it: braking, half the peak at 1.5 x the no-load speed, capped at the peak.
+        assert!((A1.deliver(m, 100.0, 31.5) + 16.75).abs() < 1e-12);
+        assert!((A1.deliver(m, 0.0, 31.5) + 16.75).abs() < 1e-12);
+        assert_eq!(A1.deliver(m, 100.0, 80.0), -33.5);
+        // The same the other way round.
+        assert!((A1.deliver(m, -100.0, -31.5) - 16.75).abs() < 1e-12);
+        assert_eq!(A1.deliver(m, -100.0, -21.0), 0.0);
     }
 
     #[test]
