@@ -109,6 +109,13 @@ pub struct TaskConfig {
     /// the legs are pulled toward the standing posture while the robot rises, where the feet
     /// are placed (MuJoCo Playground's getup pays its posture term on upright steps). 0: off.
     pub posture_reward: f64,
+    /// Beyond the paper: a penalty for joint speeds near and past the motors' velocity limits,
+    /// this much times the sum over joints of ((peak |qdot| / velocity_limit - 0.8) / 0.2)^2 for
+    /// the speeds above 80 % of the limit, the peak taken over the step's physics steps (1 per
+    /// joint at the limit). The motor model keeps the motors from driving a joint past its
+    /// no-load speed; gravity and impacts still can (Spotmicro's legs peak at 8.7-8.9 rad/s
+    /// against 8). 0: off.
+    pub overspeed_penalty: f64,
     /// Beyond the paper: a training episode ends, as a truncation (the value of standing still
     /// counted), once IV.E's success test has held this many seconds in a row, so the rest of
     /// the episode's samples go to a new fall (WBC-AGILE ends its get-up episodes after 5 s
@@ -176,6 +183,7 @@ impl Default for TaskConfig {
             delta_action_scale: 0.25,
             stand_still_reward: 0.0,
             posture_reward: 0.0,
+            overspeed_penalty: 0.0,
             success_hold_seconds: 0.0,
             balance_reflex: true,
             motor_model: MotorModel::TorqueSpeed,
@@ -281,6 +289,7 @@ impl TaskConfig {
             ("delta_action_scale", self.delta_action_scale),
             ("stand_still_reward", self.stand_still_reward),
             ("posture_reward", self.posture_reward),
+            ("overspeed_penalty", self.overspeed_penalty),
             ("success_hold_seconds", self.success_hold_seconds),
         ] {
             if !(v >= 0.0 && v.is_finite()) {

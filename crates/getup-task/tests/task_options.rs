@@ -197,3 +197,36 @@ fn the_posture_reward_is_paid_upright_by_closeness_and_not_lying() {
     lying.step(&hold, &mut obs);
     assert_eq!(term(&lying), 0.0);
 }
+
+#[test]
+fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
+    let cfg = TaskConfig {
+        overspeed_penalty: 1.0,
+        ..TaskConfig::default()
+    };
+    let term = |e: &FallRecovery| {
+        e.last_reward()
+            .terms
+            .iter()
+            .find(|t| t.0 == "overspeed")
+            .expect("an overspeed term")
+            .1
+    };
+    // Standing still: nothing.
+    let (mut e, mut obs) = standing(cfg.clone());
+    let mut still = vec![0.0f32; e.act_dim()];
+    for _ in 0..3 {
+        assert!(e.action_reference(&mut still));
+        e.step(&still, &mut obs);
+    }
+    assert_eq!(term(&e), 0.0);
+    // Thrashing every joint from one end of its range to the other: A1's motors reach most of
+    // their 21 rad/s, so the penalty is paid.
+    let mut worst = 0.0f64;
+    for k in 0..20 {
+        let a = vec![if k % 2 == 0 { 1.0f32 } else { -1.0 }; e.act_dim()];
+        e.step(&a, &mut obs);
+        worst = worst.min(term(&e));
+    }
+    assert!(worst < 0.0, "{worst}");
+}

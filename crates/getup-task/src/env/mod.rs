@@ -102,6 +102,9 @@ pub struct Status {
     pub base_height: f64,
 }
 
+/// The share of a joint's velocity limit from which `overspeed_penalty` starts to count.
+const OVERSPEED_FROM: f64 = 0.8;
+
 pub struct FallRecovery {
     world: World,
     cfg: TaskConfig,
@@ -139,6 +142,10 @@ pub struct FallRecovery {
     /// Each joint's peaks at the PD rate while recorded (`getup analyze`), with a buffer for
     /// the joint velocities.
     motor_peaks: Option<(RunPeaks, Vec<f64>)>,
+    /// Each joint's peak |qdot| / velocity_limit over the current policy step's physics steps
+    /// (with `overspeed_penalty`), and a buffer for the velocities.
+    speed_ratios: Vec<f64>,
+    velocity_buffer: Vec<f64>,
     /// The policy's previous targets (the policy-step latency).
     previous_commanded: Vec<f64>,
     /// Starts failed from, kept for replay (`TaskConfig::failed_start_replay`), oldest first.
@@ -255,6 +262,8 @@ impl FallRecovery {
             noise_rng: ChaCha8Rng::seed_from_u64(0),
             delayed_targets: VecDeque::new(),
             motor_peaks: None,
+            speed_ratios: vec![0.0; n],
+            velocity_buffer: vec![0.0; n],
             previous_commanded: vec![0.0; n],
             push: None,
             failed_starts: VecDeque::new(),
@@ -474,6 +483,18 @@ impl FallRecovery {
                 };
             }
             each_physics_step(&self.world);
+            if self.cfg.overspeed_penalty > 0.0 {
+                self.world.joint_velocities(&mut self.velocity_buffer);
+                let joints = &self.world.robot.spec.joints;
+                for ((r, v), j) in self
+                    .speed_ratios
+                    .iter_mut()
+                    .zip(&self.velocity_buffer)
+                    .zip(joints)
+                {
+                    *r = r.max(v.abs() / j.velocity_limit);
+                }
+            }
             if let Some((peaks, velocity)) = &mut self.motor_peaks {
                 self.world.joint_velocities(velocity);
                 peaks.record(self.world.joint_torques(), velocity);
@@ -516,6 +537,17 @@ impl FallRecovery {
         } else {
             0
         };
+        if self.cfg.overspeed_penalty > 0.0 {
+            let over: f64 = self
+                .speed_ratios
+                .iter()
+                .map(|r| ((r - OVERSPEED_FROM) / (1.0 - OVERSPEED_FROM)).max(0.0).powi(2))
+                .sum();
+            self.speed_ratios.iter_mut().for_each(|r| *r = 0.0);
+            let paid = -self.cfg.overspeed_penalty * over;
+            self.last_reward.terms.push(("overspeed", paid));
+            self.last_reward.total += paid;
+        }
         if self.cfg.posture_reward > 0.0 {
             let tilt = self.cfg.success_max_tilt;
             let upright = status.roll.abs() < tilt && status.pitch.abs() < tilt;

@@ -203,6 +203,7 @@ impl FallRecovery {
         self.steps = 0;
         self.stance_streak = 0;
         self.success_streak = 0;
+        self.speed_ratios.iter_mut().for_each(|r| *r = 0.0);
         self.last_reward = RewardTerms::default();
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
