@@ -13,11 +13,11 @@ $getup robots
 out="runs/demo-$(date +%Y%m%d-%H%M%S)"
 $getup train --robot a1 --seed 0 --out "$out" --minutes "$minutes" --until-stands
 $getup render --policy "$out/policy" --init posture:supine --out "$out/supine.gif" --strip "$out/supine.png"
-$getup eval --policy "$out/policy" --runs 6 | tail -n 2
+$getup eval --policy "$out/policy" --runs 6 | grep -E "success rate|on all feet|stance test, at the end"
 echo "learning curve: $out/curve.png, video: $out/supine.gif, snapshots: $out/supine.png"
-if [ -f results/a1-motor/policy/policy.json ]; then
-  $getup render --policy results/a1-motor/policy --init posture:supine --out "$out/committed-supine.gif" \
+if [ -f results/a1/policy/policy.json ]; then
+  $getup render --policy results/a1/policy --init posture:supine --out "$out/committed-supine.gif" \
     --strip "$out/committed-supine.png"
-  $getup eval --policy results/a1-motor/policy --runs 6 | tail -n 2
+  $getup eval --policy results/a1/policy --runs 6 | grep -E "success rate|on all feet|stance test, at the end"
   echo "committed policy: $out/committed-supine.gif"
 fi
