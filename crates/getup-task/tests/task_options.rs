@@ -72,14 +72,7 @@ fn the_stand_still_reward_is_paid_while_standing_and_falls_with_the_action() {
     };
     let (mut e, mut obs) = standing(cfg.clone());
     let mut still = vec![0.0f32; e.act_dim()];
-    let term = |e: &FallRecovery| {
-        e.last_reward()
-            .terms
-            .iter()
-            .find(|t| t.0 == "stand_still")
-            .expect("a stand_still term")
-            .1
-    };
+    let term = |e: &FallRecovery| reward_term(e, "stand_still");
     for _ in 0..5 {
         assert!(e.action_reference(&mut still));
         assert!(e.step(&still, &mut obs).success);
@@ -168,14 +161,7 @@ fn the_posture_reward_is_paid_upright_by_closeness_and_not_lying() {
         posture_reward: 0.5,
         ..TaskConfig::default()
     };
-    let term = |e: &FallRecovery| {
-        e.last_reward()
-            .terms
-            .iter()
-            .find(|t| t.0 == "posture")
-            .expect("a posture term")
-            .1
-    };
+    let term = |e: &FallRecovery| reward_term(e, "posture");
     let (mut e, mut obs) = standing(cfg.clone());
     let mut still = vec![0.0f32; e.act_dim()];
     for _ in 0..5 {
@@ -204,14 +190,7 @@ fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
         overspeed_penalty: 1.0,
         ..TaskConfig::default()
     };
-    let term = |e: &FallRecovery| {
-        e.last_reward()
-            .terms
-            .iter()
-            .find(|t| t.0 == "overspeed")
-            .expect("an overspeed term")
-            .1
-    };
+    let term = |e: &FallRecovery| reward_term(e, "overspeed");
     // Standing still: nothing.
     let (mut e, mut obs) = standing(cfg.clone());
     let mut still = vec![0.0f32; e.act_dim()];
@@ -229,4 +208,14 @@ fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
         worst = worst.min(term(&e));
     }
     assert!(worst < 0.0, "{worst}");
+}
+
+/// The named term of the last step's reward.
+fn reward_term(e: &FallRecovery, name: &str) -> f64 {
+    e.last_reward()
+        .terms
+        .iter()
+        .find(|t| t.0 == name)
+        .unwrap_or_else(|| panic!("a `{name}` reward term"))
+        .1
 }
