@@ -241,7 +241,7 @@ mod recipe_tests {
         assert_eq!(a1.init, InitMode::KsiRsi);
         assert_eq!(
             (a1.task.failed_start_replay, a1.task.success_bonus),
-            (0.25, 0.5)
+            (0.25, 1.0)
         );
         assert!(!a1.task.assist.is_on());
         let sigmaban = default_train_config("sigmaban", None, 3, false).unwrap();
