@@ -208,3 +208,28 @@ fn committed_policies_still_stand_from_seeded_falls() {
         assert!(stood >= at_least, "{policy}: {line}");
     }
 }
+
+/// The policies the README reports as standing on all feet: the stance test (every foot down,
+/// near the standing posture, still) must keep passing on a few seeded falls.
+#[test]
+fn committed_stance_policies_still_stand_on_all_feet() {
+    for (policy, runs, at_least) in [
+        ("results/a1/policy", 6, 5),
+        ("results/spotmicro/stance-policy", 6, 5),
+    ] {
+        let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
+        let count = |label: &str| -> usize {
+            let line = text
+                .lines()
+                .find(|l| l.contains(label))
+                .unwrap_or_else(|| panic!("{policy}: no `{label}` line\n{text}"));
+            line.split(label)
+                .nth(1)
+                .and_then(|r| r.trim_start().split('/').next())
+                .and_then(|n| n.parse().ok())
+                .unwrap_or_else(|| panic!("{policy}: {line}"))
+        };
+        assert!(count("success rate") >= at_least, "{policy}\n{text}");
+        assert!(count("on all feet") >= at_least, "{policy}\n{text}");
+    }
+}

@@ -541,7 +541,11 @@ impl FallRecovery {
             let over: f64 = self
                 .speed_ratios
                 .iter()
-                .map(|r| ((r - OVERSPEED_FROM) / (1.0 - OVERSPEED_FROM)).max(0.0).powi(2))
+                .map(|r| {
+                    ((r - OVERSPEED_FROM) / (1.0 - OVERSPEED_FROM))
+                        .max(0.0)
+                        .powi(2)
+                })
                 .sum();
             self.speed_ratios.iter_mut().for_each(|r| *r = 0.0);
             let paid = -self.cfg.overspeed_penalty * over;
