@@ -86,8 +86,8 @@ pub struct TaskConfig {
     /// 0 (the paper): off.
     pub success_bonus: f64,
     /// How the success bonus is earned: "stance" (default) pays it while IV.E's test holds,
-    /// times how near the joints are to the standing posture
-    /// (`stance::StanceInputs::posture_closeness`) and times the square of the share of feet
+    /// times how near the joints and their targets are to the standing posture, the worst
+    /// joint on a ramp (`stance::StanceInputs::posture_closeness`), and the square of the share of feet
     /// on the ground (a tripod earns 56 %); "paper" pays it whole whenever IV.E's test holds
     /// (a tripod passes). A1 runs that led here: docs/stance.md.
     pub success_bonus_test: SuccessTest,
