@@ -250,7 +250,7 @@ pub fn evaluate_policies(
             let names: Vec<String> = flat.spec.joints.iter().map(|j| j.name.clone()).collect();
             let standing = flat
                 .spec
-                .posture(&flat.spec.base.standing_posture)
+                .standing()
                 .map(|p| p.joints.clone())
                 .unwrap_or_default();
             StanceMisses::of(&all, &names, &standing)

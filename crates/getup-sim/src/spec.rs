@@ -343,6 +343,11 @@ impl RobotSpec {
         self.postures.iter().find(|p| p.name == name)
     }
 
+    /// The standing key posture (`base.standing_posture`; `check` requires it).
+    pub fn standing(&self) -> Option<&KeyPosture> {
+        self.posture(&self.base.standing_posture)
+    }
+
     /// Checks that need only the spec itself.
     fn validate(&self, file: &Path) -> Result<()> {
         let err = |field: String, msg: String| Err(SimError::field(file, field, msg));
@@ -514,7 +519,7 @@ impl RobotSpec {
                 }
             }
         }
-        if self.posture(&self.base.standing_posture).is_none() {
+        if self.standing().is_none() {
             let names: Vec<&str> = self.postures.iter().map(|p| p.name.as_str()).collect();
             return err(
                 "base.standing_posture".into(),

@@ -55,6 +55,12 @@ impl StanceInputs {
         rbf(self.joint_rms) * rbf(self.target_rms) * self.worst_joint_ramp()
     }
 
+    /// What the stance bonus and the posture reward pay per unit of weight: the closeness to
+    /// the posture times the square of the share of feet down (a tripod earns 56 %).
+    pub fn stance_shape(&self) -> f64 {
+        self.posture_closeness() * self.feet_down * self.feet_down
+    }
+
     /// 1 while the joint furthest from standing is within the stance test's tolerance, falling
     /// linearly to 0 at `POSTURE_BONUS_RAMP_END`: the RMS lets one joint stay far off (A1 runs
     /// 6-8 stood with one calf or hip 0.6 rad out, 0.27 rad rms), an RBF on the worst joint

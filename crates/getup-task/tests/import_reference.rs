@@ -38,10 +38,7 @@ fn bundled(name: &str) -> Arc<Robot> {
 
 /// The bundled robot's standing angles, by joint name.
 fn standing_of(robot: &Robot) -> Vec<(String, f64)> {
-    let pose = robot
-        .spec
-        .posture(&robot.spec.base.standing_posture)
-        .unwrap();
+    let pose = robot.spec.standing().unwrap();
     robot
         .spec
         .joints

@@ -141,11 +141,13 @@ pub struct FallRecovery {
     delayed_targets: VecDeque<Vec<f64>>,
     /// Each joint's peaks at the PD rate while recorded (`getup analyze`), with a buffer for
     /// the joint velocities.
-    motor_peaks: Option<(RunPeaks, Vec<f64>)>,
+    motor_peaks: Option<RunPeaks>,
     /// Each joint's peak |qdot| / velocity_limit over the current policy step's physics steps
-    /// (with `overspeed_penalty`), and a buffer for the velocities.
+    /// (with `overspeed_penalty`).
     speed_ratios: Vec<f64>,
-    velocity_buffer: Vec<f64>,
+    /// The joint velocities of the last physics step, read when the peaks or the penalty need
+    /// them.
+    joint_speeds: Vec<f64>,
     /// The policy's previous targets (the policy-step latency).
     previous_commanded: Vec<f64>,
     /// Starts failed from, kept for replay (`TaskConfig::failed_start_replay`), oldest first.
@@ -245,7 +247,7 @@ impl FallRecovery {
             .collect();
         let standing_joints = robot
             .spec
-            .posture(&robot.spec.base.standing_posture)
+            .standing()
             .map(|p| p.joints.clone())
             .ok_or_else(|| "the spec has no standing posture".to_string())?;
         let mut world = World::new(robot, cfg.physics_timestep());
@@ -263,7 +265,7 @@ impl FallRecovery {
             delayed_targets: VecDeque::new(),
             motor_peaks: None,
             speed_ratios: vec![0.0; n],
-            velocity_buffer: vec![0.0; n],
+            joint_speeds: vec![0.0; n],
             previous_commanded: vec![0.0; n],
             push: None,
             failed_starts: VecDeque::new(),
@@ -396,12 +398,12 @@ impl FallRecovery {
     /// physics step (the PD rate), until [`Self::take_motor_peaks`].
     pub fn record_motor_peaks(&mut self) {
         let dof = self.act_dim();
-        self.motor_peaks = Some((RunPeaks::new(dof), vec![0.0; dof]));
+        self.motor_peaks = Some(RunPeaks::new(dof));
     }
 
     /// The peaks recorded since [`Self::record_motor_peaks`]; recording stops.
     pub fn take_motor_peaks(&mut self) -> Option<RunPeaks> {
-        self.motor_peaks.take().map(|(peaks, _)| peaks)
+        self.motor_peaks.take()
     }
 
     /// [`Env::step`], calling `each_physics_step` with the world after every physics step (for
@@ -483,21 +485,23 @@ impl FallRecovery {
                 };
             }
             each_physics_step(&self.world);
-            if self.cfg.overspeed_penalty > 0.0 {
-                self.world.joint_velocities(&mut self.velocity_buffer);
+            let penalised = self.cfg.overspeed_penalty > 0.0;
+            if penalised || self.motor_peaks.is_some() {
+                self.world.joint_velocities(&mut self.joint_speeds);
+            }
+            if penalised {
                 let joints = &self.world.robot.spec.joints;
                 for ((r, v), j) in self
                     .speed_ratios
                     .iter_mut()
-                    .zip(&self.velocity_buffer)
+                    .zip(&self.joint_speeds)
                     .zip(joints)
                 {
                     *r = r.max(v.abs() / j.velocity_limit);
                 }
             }
-            if let Some((peaks, velocity)) = &mut self.motor_peaks {
-                self.world.joint_velocities(velocity);
-                peaks.record(self.world.joint_torques(), velocity);
+            if let Some(peaks) = &mut self.motor_peaks {
+                peaks.record(self.world.joint_torques(), &self.joint_speeds);
             }
             self.observe_raw();
             self.state_filter.apply(&self.raw, &mut self.filtered);
@@ -556,10 +560,7 @@ impl FallRecovery {
             let tilt = self.cfg.success_max_tilt;
             let upright = status.roll.abs() < tilt && status.pitch.abs() < tilt;
             let paid = if upright {
-                self.cfg.posture_reward
-                    * stance.posture_closeness()
-                    * stance.feet_down
-                    * stance.feet_down
+                self.cfg.posture_reward * stance.stance_shape()
             } else {
                 0.0
             };
@@ -570,9 +571,7 @@ impl FallRecovery {
             let earned = match (success, self.cfg.success_bonus_test) {
                 (false, _) => 0.0,
                 (true, SuccessTest::Paper) => 1.0,
-                (true, SuccessTest::Stance) => {
-                    stance.posture_closeness() * stance.feet_down * stance.feet_down
-                }
+                (true, SuccessTest::Stance) => stance.stance_shape(),
             };
             let bonus = earned * self.cfg.success_bonus;
             self.last_reward.terms.push(("success_bonus", bonus));
