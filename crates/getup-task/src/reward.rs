@@ -85,6 +85,14 @@ pub struct RewardTerms {
     pub total: f64,
 }
 
+impl RewardTerms {
+    /// A term beside Table IV's: named, and counted in the total.
+    pub fn add(&mut self, name: &'static str, value: f64) {
+        self.terms.push((name, value));
+        self.total += value;
+    }
+}
+
 pub fn evaluate(spec: &RewardSpec, targets: RewardTargets, i: &RewardInputs) -> RewardTerms {
     let mut terms = Vec::with_capacity(10);
     let mut add = |name: &'static str, term: Option<RbfTerm>, f: &dyn Fn(f64) -> f64| {

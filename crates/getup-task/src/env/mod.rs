@@ -18,8 +18,8 @@
 
 use crate::action_map::JointActionMap;
 use crate::analysis::RunPeaks;
+use crate::config::ActionMode;
 use crate::config::TaskConfig;
-use crate::config::{ActionMode, SuccessTest};
 use crate::filter::Butterworth;
 use crate::init::InitMode;
 use crate::randomize::Draw;
@@ -33,6 +33,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
 use std::sync::Arc;
 
+mod extra_rewards;
 mod observation;
 mod randomization;
 mod starts;
@@ -101,9 +102,6 @@ pub struct Status {
     pub pitch: f64,
     pub base_height: f64,
 }
-
-/// The share of a joint's velocity limit from which `overspeed_penalty` starts to count.
-const OVERSPEED_FROM: f64 = 0.8;
 
 pub struct FallRecovery {
     world: World,
@@ -490,15 +488,7 @@ impl FallRecovery {
                 self.world.joint_velocities(&mut self.joint_speeds);
             }
             if penalised {
-                let joints = &self.world.robot.spec.joints;
-                for ((r, v), j) in self
-                    .speed_ratios
-                    .iter_mut()
-                    .zip(&self.joint_speeds)
-                    .zip(joints)
-                {
-                    *r = r.max(v.abs() / j.velocity_limit);
-                }
+                self.record_speed_ratios();
             }
             if let Some(peaks) = &mut self.motor_peaks {
                 peaks.record(self.world.joint_torques(), &self.joint_speeds);
@@ -515,25 +505,6 @@ impl FallRecovery {
         );
         let status = self.status();
         let success = status.success;
-        if self.cfg.stand_still_reward > 0.0 {
-            // exp(-0.5 |a - a_hold|^2), a_hold the action holding the measured posture (what
-            // `action_reference` gives), computed in place: this runs every step.
-            let paid = if success {
-                let off: f64 = action
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &a)| {
-                        let hold = self.target_to_action(i, self.joint_angle(i)) as f32;
-                        (a as f64 - hold as f64).powi(2)
-                    })
-                    .sum();
-                self.cfg.stand_still_reward * (-0.5 * off).exp()
-            } else {
-                0.0
-            };
-            self.last_reward.terms.push(("stand_still", paid));
-            self.last_reward.total += paid;
-        }
         self.success_streak = if success { self.success_streak + 1 } else { 0 };
         let stance = self.stance_inputs_given(success);
         self.stance_streak = if stance.holds() {
@@ -541,42 +512,7 @@ impl FallRecovery {
         } else {
             0
         };
-        if self.cfg.overspeed_penalty > 0.0 {
-            let over: f64 = self
-                .speed_ratios
-                .iter()
-                .map(|r| {
-                    ((r - OVERSPEED_FROM) / (1.0 - OVERSPEED_FROM))
-                        .max(0.0)
-                        .powi(2)
-                })
-                .sum();
-            self.speed_ratios.iter_mut().for_each(|r| *r = 0.0);
-            let paid = -self.cfg.overspeed_penalty * over;
-            self.last_reward.terms.push(("overspeed", paid));
-            self.last_reward.total += paid;
-        }
-        if self.cfg.posture_reward > 0.0 {
-            let tilt = self.cfg.success_max_tilt;
-            let upright = status.roll.abs() < tilt && status.pitch.abs() < tilt;
-            let paid = if upright {
-                self.cfg.posture_reward * stance.stance_shape()
-            } else {
-                0.0
-            };
-            self.last_reward.terms.push(("posture", paid));
-            self.last_reward.total += paid;
-        }
-        if self.cfg.success_bonus > 0.0 {
-            let earned = match (success, self.cfg.success_bonus_test) {
-                (false, _) => 0.0,
-                (true, SuccessTest::Paper) => 1.0,
-                (true, SuccessTest::Stance) => stance.stance_shape(),
-            };
-            let bonus = earned * self.cfg.success_bonus;
-            self.last_reward.terms.push(("success_bonus", bonus));
-            self.last_reward.total += bonus;
-        }
+        self.add_extra_terms(action, &status, &stance);
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
         }
