@@ -8,8 +8,8 @@ use crate::plot::timeline;
 use anyhow::{Context, Result};
 use getup_rl::{Env, Policy, run_episode};
 use getup_task::analysis::{
-    FeasibilityRow, Phases, RunPeaks, detect_phases, feasibility, feasibility_markdown,
-    orientation_error,
+    FeasibilityRow, Phases, RunPeaks, VelocityPeakPhases, detect_phases, feasibility,
+    feasibility_markdown, orientation_error, velocity_peak_phases, velocity_peak_phases_markdown,
 };
 use getup_task::{FallRecovery, InitMode};
 use serde::Serialize;
@@ -48,6 +48,7 @@ pub struct Analysis {
     init: String,
     runs: Vec<RunSummary>,
     feasibility: Vec<FeasibilityRow>,
+    velocity_peak_phases: Vec<VelocityPeakPhases>,
 }
 
 /// Records `runs` episodes from seeded starts and writes the analysis into `out`.
@@ -181,11 +182,22 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
         .filter(|r| !r.unstable)
         .map(|r| r.peaks.clone())
         .collect();
+    let peak_run_phases: Vec<Phases> = recordings
+        .iter()
+        .zip(&summaries)
+        .filter(|(r, _)| !r.unstable)
+        .map(|(_, s)| s.phases)
+        .collect();
     if peaks.is_empty() {
         anyhow::bail!("analyze: every run went unstable in simulation; no feasibility table");
     }
     let rows = feasibility(&names, &torque_limits, &velocity_limits, &peaks);
-    let md = feasibility_markdown(&spec.name, &rows, peaks.len());
+    let peak_phases = velocity_peak_phases(&names, &peaks, &peak_run_phases, task.timestep());
+    let md = format!(
+        "{}\n{}",
+        feasibility_markdown(&spec.name, &rows, peaks.len()),
+        velocity_peak_phases_markdown(&peak_phases)
+    );
     std::fs::write(out.join("feasibility.md"), &md)?;
     let mut w = csv::Writer::from_path(out.join("feasibility.csv"))?;
     for r in &rows {
@@ -206,6 +218,7 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
         init: init.to_string(),
         runs: summaries,
         feasibility: rows,
+        velocity_peak_phases: peak_phases,
     };
     std::fs::write(
         out.join("analysis.json"),

@@ -111,6 +111,9 @@ pub struct RunPeaks {
     pub torque: Vec<f64>,
     pub velocity: Vec<f64>,
     pub power: Vec<f64>,
+    /// The recorded step (from 0) at which each joint's |velocity| peaked.
+    pub velocity_step: Vec<usize>,
+    steps: usize,
 }
 
 impl RunPeaks {
@@ -119,6 +122,8 @@ impl RunPeaks {
             torque: vec![0.0; joints],
             velocity: vec![0.0; joints],
             power: vec![0.0; joints],
+            velocity_step: vec![0; joints],
+            steps: 0,
         }
     }
 
@@ -126,10 +131,86 @@ impl RunPeaks {
     pub fn record(&mut self, torque: &[f64], velocity: &[f64]) {
         for k in 0..self.torque.len() {
             self.torque[k] = self.torque[k].max(torque[k].abs());
-            self.velocity[k] = self.velocity[k].max(velocity[k].abs());
+            if velocity[k].abs() > self.velocity[k] {
+                self.velocity[k] = velocity[k].abs();
+                self.velocity_step[k] = self.steps;
+            }
             self.power[k] = self.power[k].max((torque[k] * velocity[k]).abs());
         }
+        self.steps += 1;
     }
+}
+
+/// In which phase of the recovery (IV.C) a joint kind's fastest moment came, counted over runs:
+/// where a policy passes its velocity limits (the legs swinging while righting, or jitter while
+/// standing) says what to change.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct VelocityPeakPhases {
+    pub joint: String,
+    pub self_righting: usize,
+    pub standing_up: usize,
+    pub stabilisation: usize,
+}
+
+/// Per joint kind (pooled as in [`feasibility`]), the phase of each run's velocity peak; `dt` is
+/// the time between recorded steps (s) and `phases[i]` run `i`'s phase boundaries.
+pub fn velocity_peak_phases(
+    names: &[String],
+    runs: &[RunPeaks],
+    phases: &[Phases],
+    dt: f64,
+) -> Vec<VelocityPeakPhases> {
+    joint_kinds(names)
+        .into_iter()
+        .map(|kind| {
+            let mut row = VelocityPeakPhases {
+                joint: kind.clone(),
+                self_righting: 0,
+                standing_up: 0,
+                stabilisation: 0,
+            };
+            for (run, p) in runs.iter().zip(phases) {
+                let fastest = (0..names.len())
+                    .filter(|&j| joint_kind(&names[j]) == kind)
+                    .max_by(|&a, &b| run.velocity[a].total_cmp(&run.velocity[b]));
+                let Some(j) = fastest else { continue };
+                let t = (run.velocity_step[j] + 1) as f64 * dt;
+                match (p.righting_end, p.standing_end) {
+                    (Some(_), Some(up)) if t >= up => row.stabilisation += 1,
+                    (Some(righted), _) if t >= righted => row.standing_up += 1,
+                    _ => row.self_righting += 1,
+                }
+            }
+            row
+        })
+        .collect()
+}
+
+/// The markdown table of [`velocity_peak_phases`].
+pub fn velocity_peak_phases_markdown(rows: &[VelocityPeakPhases]) -> String {
+    let mut s = String::from(
+        "In which phase each joint kind's velocity peaked (runs):\n\n\
+         | joint | self-righting | standing up | stabilisation |\n|---|---|---|---|\n",
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {} | {} |\n",
+            r.joint, r.self_righting, r.standing_up, r.stabilisation
+        );
+    }
+    s
+}
+
+/// The joint kinds of `names`, in order of first appearance.
+fn joint_kinds(names: &[String]) -> Vec<String> {
+    let mut kinds: Vec<String> = Vec::new();
+    for n in names {
+        let k = joint_kind(n);
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    }
+    kinds
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -166,13 +247,7 @@ pub fn feasibility(
     velocity_limits: &[f64],
     runs: &[RunPeaks],
 ) -> Vec<FeasibilityRow> {
-    let mut kinds: Vec<String> = Vec::new();
-    for n in names {
-        let k = joint_kind(n);
-        if !kinds.contains(&k) {
-            kinds.push(k);
-        }
-    }
+    let kinds = joint_kinds(names);
     let stats = |v: &[f64]| {
         let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
         let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64;
@@ -346,5 +421,59 @@ mod tests {
             ..hip.clone()
         };
         assert!(!strained.within_limits());
+    }
+
+    #[test]
+    fn velocity_peaks_are_placed_in_their_phase() {
+        let names: Vec<String> = ["FR_hip", "FL_hip", "FR_knee"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        // Steps 0.1 s apart. Run a: the FL hip peaks at step 2 (t = 0.3 s, righting ends at
+        // 0.5), the knee at step 5 (0.6 s, before the base is up at 1.0).
+        let mut a = RunPeaks::new(3);
+        for k in 0..8 {
+            let hip = if k == 2 { 9.0 } else { 1.0 };
+            let knee = if k == 5 { 7.0 } else { 0.5 };
+            a.record(&[0.0; 3], &[0.5, -hip, knee]);
+        }
+        assert_eq!(a.velocity_step, vec![0, 2, 5]);
+        // Run b: the FR hip peaks last (t = 0.8 s), after the base is up at 0.7 s; the knee
+        // first (0.1 s, before righting at 0.2).
+        let mut b = RunPeaks::new(3);
+        for k in 0..8 {
+            let v = 1.0 + k as f64;
+            b.record(&[0.0; 3], &[v, 0.0, 0.1]);
+        }
+        let phases = [
+            Phases {
+                righting_end: Some(0.5),
+                standing_end: Some(1.0),
+            },
+            Phases {
+                righting_end: Some(0.2),
+                standing_end: Some(0.7),
+            },
+        ];
+        let rows = velocity_peak_phases(&names, &[a, b.clone()], &phases, 0.1);
+        assert_eq!(
+            rows[0],
+            VelocityPeakPhases {
+                joint: "hip".into(),
+                self_righting: 1,
+                standing_up: 0,
+                stabilisation: 1
+            }
+        );
+        assert_eq!((rows[1].self_righting, rows[1].standing_up), (1, 1));
+        // A run that never rights: every peak is a self-righting one.
+        let never = Phases {
+            righting_end: None,
+            standing_end: None,
+        };
+        let rows = velocity_peak_phases(&names, &[b], &[never], 0.1);
+        assert_eq!(rows[0].self_righting, 1);
+        let md = velocity_peak_phases_markdown(&rows);
+        assert!(md.contains("| hip | 1 | 0 | 0 |"), "{md}");
     }
 }
