@@ -99,8 +99,9 @@ pub(crate) fn rollout(
         let (success, steps, ret) = (episode.succeeded(), episode.steps, episode.episode_return);
         let st = env.status();
         println!(
-            "episode {ep}: start {start:<12} steps {steps} return {ret:7.2} base moved {moved_first_second:.3} m in the first second, final height {:.3} m success {success}",
-            st.base_height
+            "episode {ep}: start {start:<12} steps {steps} return {ret:7.2} base moved {moved_first_second:.3} m in the first second, final height {:.3} m success {success} on all feet {}",
+            st.base_height,
+            success && env.stance_held()
         );
     }
     if let Some(path) = trace {

@@ -57,8 +57,9 @@ fn holding_the_standing_targets_raises_a1_from_prone_but_not_from_supine() {
         );
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
-    assert!(run("posture:prone").contains("success true"));
-    assert!(run("posture:supine").contains("success false"));
+    // Holding the standing targets from prone stands A1 up, still on all four feet.
+    assert!(run("posture:prone").contains("success true on all feet true"));
+    assert!(run("posture:supine").contains("success false on all feet false"));
     let out = getup(&["rollout", "--robot", "a1", "--hold", "handstand"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("handstand"), "{err}");
