@@ -91,6 +91,11 @@ pub struct TaskConfig {
     /// on the ground (a tripod earns 56 %); "paper" pays it whole whenever IV.E's test holds
     /// (a tripod passes). A1 runs that led here: docs/stance.md.
     pub success_bonus_test: SuccessTest,
+    /// The stance shape's worst-joint ramp (`stance::StanceInputs::worst_joint_ramp`) falls
+    /// from 1 at the stance tolerance to 0 at this offset (rad). 1.2 put A1 and Spotmicro on
+    /// all feet (docs/stance.md); a robot standing with a leg lifted further off earns no
+    /// gradient towards putting it down.
+    pub stance_bonus_ramp_end: f64,
     /// How an action becomes PD targets: "range" (III.C, the default: each joint's action
     /// range, around `action_center_posture`) or "delta" (beyond the paper: the measured joint
     /// angle plus `delta_action_scale` rad per action unit, clamped to the range; MuJoCo
@@ -179,6 +184,7 @@ impl Default for TaskConfig {
             action_center_slope: Retired::Inert,
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,
+            stance_bonus_ramp_end: 1.2,
             action_mode: ActionMode::Range,
             delta_action_scale: 0.25,
             stand_still_reward: 0.0,
@@ -248,6 +254,13 @@ impl TaskConfig {
             return Err(format!(
                 "success_bonus ({}) must be >= 0",
                 self.success_bonus
+            ));
+        }
+        let tolerance = crate::stance::STANCE_JOINT_TOLERANCE;
+        if !(self.stance_bonus_ramp_end > tolerance && self.stance_bonus_ramp_end.is_finite()) {
+            return Err(format!(
+                "stance_bonus_ramp_end ({}) must be above the stance tolerance, {tolerance} rad",
+                self.stance_bonus_ramp_end
             ));
         }
         if !(self.ksi_joint_jitter >= 0.0 && self.ksi_joint_jitter.is_finite()) {

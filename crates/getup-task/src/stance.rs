@@ -17,9 +17,6 @@ pub const STANCE_MAX_TURN_RATE: f64 = 0.5;
 /// The RMS joint offset (rad) at which the stance bonus's pull towards the standing posture has
 /// fallen to exp(-2): wide, so that a policy standing in another posture still feels it.
 pub const POSTURE_BONUS_WIDTH: f64 = 0.7;
-/// The largest joint offset (rad) at which the stance bonus's ramp on the worst joint reaches
-/// zero; it is whole from `STANCE_JOINT_TOLERANCE` down.
-pub const POSTURE_BONUS_RAMP_END: f64 = 1.2;
 
 /// What the stance test looks at in one state.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -49,26 +46,26 @@ impl StanceInputs {
     /// runs 1-9): a bonus paid only when the whole stance test held was never earned; one shaped
     /// by the posture alone left a foot in the air; one gated on every foot down with an RBF as
     /// narrow as the stance tolerance gave no pull towards the posture; the measured joints
-    /// alone left 0.43 rad rms, with the targets' RBF too 0.27.
-    pub fn posture_closeness(&self) -> f64 {
+    /// alone left 0.43 rad rms, with the targets' RBF too 0.27. `ramp_end`: see
+    /// [`Self::worst_joint_ramp`].
+    pub fn posture_closeness(&self, ramp_end: f64) -> f64 {
         let rbf = |rms: f64| (-2.0 * (rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
-        rbf(self.joint_rms) * rbf(self.target_rms) * self.worst_joint_ramp()
+        rbf(self.joint_rms) * rbf(self.target_rms) * self.worst_joint_ramp(ramp_end)
     }
 
     /// What the stance bonus and the posture reward pay per unit of weight: the closeness to
     /// the posture times the square of the share of feet down (a tripod earns 56 %).
-    pub fn stance_shape(&self) -> f64 {
-        self.posture_closeness() * self.feet_down * self.feet_down
+    pub fn stance_shape(&self, ramp_end: f64) -> f64 {
+        self.posture_closeness(ramp_end) * self.feet_down * self.feet_down
     }
 
     /// 1 while the joint furthest from standing is within the stance test's tolerance, falling
-    /// linearly to 0 at `POSTURE_BONUS_RAMP_END`: the RMS lets one joint stay far off (A1 runs
-    /// 6-8 stood with one calf or hip 0.6 rad out, 0.27 rad rms), an RBF on the worst joint
-    /// gave no gradient so far out (run 9), a ramp keeps one all the way.
-    pub fn worst_joint_ramp(&self) -> f64 {
-        ((POSTURE_BONUS_RAMP_END - self.joint_offset)
-            / (POSTURE_BONUS_RAMP_END - STANCE_JOINT_TOLERANCE))
-            .clamp(0.0, 1.0)
+    /// linearly to 0 at `ramp_end` (rad; `TaskConfig::stance_bonus_ramp_end`): the RMS lets
+    /// one joint stay far off (A1 runs 6-8 stood with one calf or hip 0.6 rad out, 0.27 rad
+    /// rms), an RBF on the worst joint gave no gradient so far out (run 9), a ramp keeps one
+    /// all the way.
+    pub fn worst_joint_ramp(&self, ramp_end: f64) -> f64 {
+        ((ramp_end - self.joint_offset) / (ramp_end - STANCE_JOINT_TOLERANCE)).clamp(0.0, 1.0)
     }
 
     /// The stance holds in this state.
@@ -89,6 +86,8 @@ pub fn stance_steps(policy_hz: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const RAMP_END: f64 = 1.2;
 
     fn standing() -> StanceInputs {
         StanceInputs {
@@ -136,29 +135,33 @@ mod tests {
             joint_rms: rms,
             ..standing()
         };
-        assert_eq!(at(0.0).posture_closeness(), 1.0);
-        assert!((at(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
-        assert!(at(0.1).posture_closeness() > at(0.2).posture_closeness());
+        assert_eq!(at(0.0).posture_closeness(RAMP_END), 1.0);
+        assert!((at(POSTURE_BONUS_WIDTH).posture_closeness(RAMP_END) - (-2.0f64).exp()).abs() < 1e-12);
+        assert!(at(0.1).posture_closeness(RAMP_END) > at(0.2).posture_closeness(RAMP_END));
         let aimed = |rms: f64| StanceInputs {
             joint_rms: 0.0,
             target_rms: rms,
             ..standing()
         };
-        assert!(aimed(0.1).posture_closeness() > aimed(0.2).posture_closeness());
-        assert!((aimed(POSTURE_BONUS_WIDTH).posture_closeness() - (-2.0f64).exp()).abs() < 1e-12);
+        assert!(aimed(0.1).posture_closeness(RAMP_END) > aimed(0.2).posture_closeness(RAMP_END));
+        assert!((aimed(POSTURE_BONUS_WIDTH).posture_closeness(RAMP_END) - (-2.0f64).exp()).abs() < 1e-12);
         let worst = |d: f64| StanceInputs {
             joint_offset: d,
             ..standing()
         };
-        assert_eq!(worst(0.1).worst_joint_ramp(), 1.0);
-        assert_eq!(worst(STANCE_JOINT_TOLERANCE).worst_joint_ramp(), 1.0);
+        assert_eq!(worst(0.1).worst_joint_ramp(RAMP_END), 1.0);
+        assert_eq!(worst(STANCE_JOINT_TOLERANCE).worst_joint_ramp(RAMP_END), 1.0);
         assert!(
-            (worst(0.5 * (STANCE_JOINT_TOLERANCE + POSTURE_BONUS_RAMP_END)).worst_joint_ramp()
+            (worst(0.5 * (STANCE_JOINT_TOLERANCE + RAMP_END)).worst_joint_ramp(RAMP_END)
                 - 0.5)
                 .abs()
                 < 1e-12
         );
-        assert_eq!(worst(POSTURE_BONUS_RAMP_END + 0.1).worst_joint_ramp(), 0.0);
-        assert!(worst(0.6).posture_closeness() < worst(0.4).posture_closeness());
+        assert_eq!(worst(RAMP_END + 0.1).worst_joint_ramp(RAMP_END), 0.0);
+        assert!(worst(0.6).posture_closeness(RAMP_END) < worst(0.4).posture_closeness(RAMP_END));
+        // A wider ramp still pays a leg lifted 1.3 rad off, and pays less than nearer in.
+        assert_eq!(worst(1.3).worst_joint_ramp(RAMP_END), 0.0);
+        let wide = worst(1.3).worst_joint_ramp(2.5);
+        assert!(wide > 0.0 && wide < worst(1.0).worst_joint_ramp(2.5), "{wide}");
     }
 }

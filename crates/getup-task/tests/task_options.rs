@@ -185,6 +185,40 @@ fn the_posture_reward_is_paid_upright_by_closeness_and_not_lying() {
 }
 
 #[test]
+fn the_stance_bonus_ramp_end_sets_how_far_off_a_joint_is_still_paid() {
+    // The same steps (standing, then every target bent away) under two ramps: the narrow one
+    // pays the bent stance less; an end inside the stance tolerance is refused by name.
+    let bonus_after_bending = |ramp_end: f64| {
+        let cfg = TaskConfig {
+            success_bonus: 1.0,
+            stance_bonus_ramp_end: ramp_end,
+            ..TaskConfig::default()
+        };
+        let (mut e, mut obs) = standing(cfg);
+        let mut still = vec![0.0f32; e.act_dim()];
+        for _ in 0..5 {
+            assert!(e.action_reference(&mut still));
+            e.step(&still, &mut obs);
+        }
+        let upright = reward_term(&e, "success_bonus");
+        let bent: Vec<f32> = still.iter().map(|a| (a + 0.6).min(1.0)).collect();
+        for _ in 0..3 {
+            e.step(&bent, &mut obs);
+        }
+        (upright, reward_term(&e, "success_bonus"))
+    };
+    let (upright_wide, wide) = bonus_after_bending(2.5);
+    let (upright_narrow, narrow) = bonus_after_bending(0.4);
+    assert_eq!(upright_wide, upright_narrow, "at the posture the ramp is whole");
+    assert!(narrow < wide && wide > 0.0, "narrow {narrow} vs wide {wide}");
+    let refused = TaskConfig {
+        stance_bonus_ramp_end: 0.3,
+        ..TaskConfig::default()
+    };
+    assert!(refused.check().unwrap_err().contains("stance_bonus_ramp_end"));
+}
+
+#[test]
 fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
     let cfg = TaskConfig {
         overspeed_penalty: 1.0,

@@ -67,7 +67,7 @@ impl FallRecovery {
             let tilt = self.cfg.success_max_tilt;
             let upright = status.roll.abs() < tilt && status.pitch.abs() < tilt;
             let paid = if upright {
-                self.cfg.posture_reward * stance.stance_shape()
+                self.cfg.posture_reward * stance.stance_shape(self.cfg.stance_bonus_ramp_end)
             } else {
                 0.0
             };
@@ -77,7 +77,7 @@ impl FallRecovery {
             let earned = match (status.success, self.cfg.success_bonus_test) {
                 (false, _) => 0.0,
                 (true, SuccessTest::Paper) => 1.0,
-                (true, SuccessTest::Stance) => stance.stance_shape(),
+                (true, SuccessTest::Stance) => stance.stance_shape(self.cfg.stance_bonus_ramp_end),
             };
             let bonus = earned * self.cfg.success_bonus;
             self.last_reward.add("success_bonus", bonus);
