@@ -271,6 +271,9 @@ pub struct StanceMisses {
     pub joint_off: usize,
     /// Ending with the base moving or turning faster than standing still allows.
     pub moving: usize,
+    /// Ending inside every condition, having left them earlier in the last `STANCE_SECONDS`
+    /// (a late step or sway).
+    pub broke_earlier: usize,
     /// The joint most often furthest from standing in those runs, how often, and its mean
     /// offset there (rad).
     pub worst_joint: Option<(String, usize, f64)>,
@@ -317,6 +320,7 @@ impl StanceMisses {
                 .iter()
                 .filter(|r| s(r).speed > STANCE_MAX_SPEED || s(r).turn_rate > STANCE_MAX_TURN_RATE)
                 .count(),
+            broke_earlier: missed.iter().filter(|r| s(r).holds()).count(),
             worst_joint,
         }
     }
@@ -451,11 +455,13 @@ mod tests {
             run(true, false, true, [0.1, 1.6]),  // knee 0.6 off
             run(true, false, true, [0.0, 1.8]),  // knee 0.8 off
             run(true, false, false, [0.5, 1.1]), // foot up, hip 0.5 off
+            run(true, false, true, [0.1, 1.2]),  // in the stance at the end, not throughout
         ];
         let m = StanceMisses::of(&results, &names, &[0.0, 1.0]);
-        assert_eq!((m.runs, m.foot_up, m.joint_off, m.moving), (3, 1, 3, 0));
+        assert_eq!((m.runs, m.foot_up, m.joint_off, m.moving), (4, 1, 3, 0));
+        assert_eq!(m.broke_earlier, 1);
         let (joint, n, mean) = m.worst_joint.unwrap();
-        assert_eq!((joint.as_str(), n), ("knee", 2));
-        assert!((mean - 0.7).abs() < 1e-9, "{mean}");
+        assert_eq!((joint.as_str(), n), ("knee", 3));
+        assert!((mean - 1.6 / 3.0).abs() < 1e-9, "{mean}");
     }
 }

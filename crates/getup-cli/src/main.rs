@@ -251,13 +251,16 @@ fn run(cli: Cli) -> Result<()> {
             if m.runs > 0 {
                 println!(
                     "{}: of the {} stands off the stance test, at the end {} had a foot up, {} a \
-                     joint beyond {:.2} rad, {} the base moving{}",
+                     joint beyond {:.2} rad, {} the base moving, {} were in the stance but had \
+                     left it within the last {} s{}",
                     summary.robot,
                     m.runs,
                     m.foot_up,
                     m.joint_off,
                     getup_task::stance::STANCE_JOINT_TOLERANCE,
                     m.moving,
+                    m.broke_earlier,
+                    getup_task::stance::STANCE_SECONDS,
                     m.worst_joint
                         .as_ref()
                         .map_or(String::new(), |(j, n, d)| format!(
