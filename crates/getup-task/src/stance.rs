@@ -136,7 +136,9 @@ mod tests {
             ..standing()
         };
         assert_eq!(at(0.0).posture_closeness(RAMP_END), 1.0);
-        assert!((at(POSTURE_BONUS_WIDTH).posture_closeness(RAMP_END) - (-2.0f64).exp()).abs() < 1e-12);
+        assert!(
+            (at(POSTURE_BONUS_WIDTH).posture_closeness(RAMP_END) - (-2.0f64).exp()).abs() < 1e-12
+        );
         assert!(at(0.1).posture_closeness(RAMP_END) > at(0.2).posture_closeness(RAMP_END));
         let aimed = |rms: f64| StanceInputs {
             joint_rms: 0.0,
@@ -144,16 +146,21 @@ mod tests {
             ..standing()
         };
         assert!(aimed(0.1).posture_closeness(RAMP_END) > aimed(0.2).posture_closeness(RAMP_END));
-        assert!((aimed(POSTURE_BONUS_WIDTH).posture_closeness(RAMP_END) - (-2.0f64).exp()).abs() < 1e-12);
+        assert!(
+            (aimed(POSTURE_BONUS_WIDTH).posture_closeness(RAMP_END) - (-2.0f64).exp()).abs()
+                < 1e-12
+        );
         let worst = |d: f64| StanceInputs {
             joint_offset: d,
             ..standing()
         };
         assert_eq!(worst(0.1).worst_joint_ramp(RAMP_END), 1.0);
-        assert_eq!(worst(STANCE_JOINT_TOLERANCE).worst_joint_ramp(RAMP_END), 1.0);
+        assert_eq!(
+            worst(STANCE_JOINT_TOLERANCE).worst_joint_ramp(RAMP_END),
+            1.0
+        );
         assert!(
-            (worst(0.5 * (STANCE_JOINT_TOLERANCE + RAMP_END)).worst_joint_ramp(RAMP_END)
-                - 0.5)
+            (worst(0.5 * (STANCE_JOINT_TOLERANCE + RAMP_END)).worst_joint_ramp(RAMP_END) - 0.5)
                 .abs()
                 < 1e-12
         );
@@ -162,6 +169,9 @@ mod tests {
         // A wider ramp still pays a leg lifted 1.3 rad off, and pays less than nearer in.
         assert_eq!(worst(1.3).worst_joint_ramp(RAMP_END), 0.0);
         let wide = worst(1.3).worst_joint_ramp(2.5);
-        assert!(wide > 0.0 && wide < worst(1.0).worst_joint_ramp(2.5), "{wide}");
+        assert!(
+            wide > 0.0 && wide < worst(1.0).worst_joint_ramp(2.5),
+            "{wide}"
+        );
     }
 }

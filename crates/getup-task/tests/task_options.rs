@@ -209,13 +209,24 @@ fn the_stance_bonus_ramp_end_sets_how_far_off_a_joint_is_still_paid() {
     };
     let (upright_wide, wide) = bonus_after_bending(2.5);
     let (upright_narrow, narrow) = bonus_after_bending(0.4);
-    assert_eq!(upright_wide, upright_narrow, "at the posture the ramp is whole");
-    assert!(narrow < wide && wide > 0.0, "narrow {narrow} vs wide {wide}");
+    assert_eq!(
+        upright_wide, upright_narrow,
+        "at the posture the ramp is whole"
+    );
+    assert!(
+        narrow < wide && wide > 0.0,
+        "narrow {narrow} vs wide {wide}"
+    );
     let refused = TaskConfig {
         stance_bonus_ramp_end: 0.3,
         ..TaskConfig::default()
     };
-    assert!(refused.check().unwrap_err().contains("stance_bonus_ramp_end"));
+    assert!(
+        refused
+            .check()
+            .unwrap_err()
+            .contains("stance_bonus_ramp_end")
+    );
 }
 
 #[test]
