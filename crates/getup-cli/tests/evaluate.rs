@@ -195,17 +195,10 @@ fn committed_policies_still_stand_from_seeded_falls() {
         ("results/valkyrie/policy", 4, 2),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
-        let line = text
-            .lines()
-            .find(|l| l.contains("success rate"))
-            .unwrap_or_else(|| panic!("{policy}: no summary\n{text}"));
-        let stood: usize = line
-            .split("success rate ")
-            .nth(1)
-            .and_then(|r| r.split('/').next())
-            .and_then(|n| n.parse().ok())
-            .unwrap();
-        assert!(stood >= at_least, "{policy}: {line}");
+        assert!(
+            summary_count(&text, "success rate") >= at_least,
+            "{policy}\n{text}"
+        );
     }
 }
 
@@ -219,18 +212,26 @@ fn committed_stance_policies_still_stand_on_all_feet() {
         ("results/jueying_pro/policy", 4, 3),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
-        let count = |label: &str| -> usize {
-            let line = text
-                .lines()
-                .find(|l| l.contains(label))
-                .unwrap_or_else(|| panic!("{policy}: no `{label}` line\n{text}"));
-            line.split(label)
-                .nth(1)
-                .and_then(|r| r.trim_start().split('/').next())
-                .and_then(|n| n.parse().ok())
-                .unwrap_or_else(|| panic!("{policy}: {line}"))
-        };
-        assert!(count("success rate") >= at_least, "{policy}\n{text}");
-        assert!(count("on all feet") >= at_least, "{policy}\n{text}");
+        assert!(
+            summary_count(&text, "success rate") >= at_least,
+            "{policy}\n{text}"
+        );
+        assert!(
+            summary_count(&text, "on all feet") >= at_least,
+            "{policy}\n{text}"
+        );
     }
+}
+
+/// N of eval's `<label> N/M` summary line.
+fn summary_count(text: &str, label: &str) -> usize {
+    let line = text
+        .lines()
+        .find(|l| l.contains(label))
+        .unwrap_or_else(|| panic!("no `{label}` line\n{text}"));
+    line.split(label)
+        .nth(1)
+        .and_then(|r| r.trim_start().split('/').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"))
 }
