@@ -88,8 +88,10 @@ pub struct TaskConfig {
     /// How the success bonus is earned: "stance" (default) pays it while IV.E's test holds,
     /// times how near the joints and their targets are to the standing posture, the worst
     /// joint on a ramp (`stance::StanceInputs::posture_closeness`), and the square of the share of feet
-    /// on the ground (a tripod earns 56 %); "paper" pays it whole whenever IV.E's test holds
-    /// (a tripod passes). A1 runs that led here: docs/stance.md.
+    /// on the ground (a tripod earns 56 %); "posture" pays it times the measured joints' RBF
+    /// and the feet share squared only (`stance::StanceInputs::posture_shape`, the humanoid
+    /// recipe's); "paper" pays it whole whenever IV.E's test holds (a tripod passes). A1 runs
+    /// that led here: docs/stance.md.
     pub success_bonus_test: SuccessTest,
     /// The stance shape's worst-joint ramp (`stance::StanceInputs::worst_joint_ramp`) falls
     /// from 1 at the stance tolerance to 0 at this offset (rad). 1.2 put A1 and Spotmicro on
@@ -149,12 +151,13 @@ pub enum ActionMode {
     Delta,
 }
 
-/// A test of standing: IV.E's, or the stance test (see `crate::stance`).
+/// How the success bonus is earned (`TaskConfig::success_bonus_test`; `crate::stance`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SuccessTest {
     Paper,
     Stance,
+    Posture,
 }
 
 impl Default for TaskConfig {

@@ -59,6 +59,15 @@ impl StanceInputs {
         self.posture_closeness(ramp_end) * self.feet_down * self.feet_down
     }
 
+    /// The measured joints' RBF alone times the square of the share of feet down: the stance
+    /// shape without the targets' RBF and the worst-joint ramp (the bonus of sessions 13-18).
+    /// A humanoid standing with an arm held 1.3 rad out (Sigmaban, docs/humanoids.md run 18)
+    /// earns nothing from the ramp, so this keeps paying its stands.
+    pub fn posture_shape(&self) -> f64 {
+        let rbf = (-2.0 * (self.joint_rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
+        rbf * self.feet_down * self.feet_down
+    }
+
     /// 1 while the joint furthest from standing is within the stance test's tolerance, falling
     /// linearly to 0 at `ramp_end` (rad; `TaskConfig::stance_bonus_ramp_end`): the RMS lets
     /// one joint stay far off (A1 runs 6-8 stood with one calf or hip 0.6 rad out, 0.27 rad
@@ -166,6 +175,20 @@ mod tests {
         );
         assert_eq!(worst(RAMP_END + 0.1).worst_joint_ramp(RAMP_END), 0.0);
         assert!(worst(0.6).posture_closeness(RAMP_END) < worst(0.4).posture_closeness(RAMP_END));
+        // The posture shape ignores the worst joint and the targets, and keeps the feet.
+        let arm_out = StanceInputs {
+            joint_offset: 1.3,
+            joint_rms: 0.35,
+            target_rms: 0.7,
+            ..standing()
+        };
+        assert_eq!(arm_out.stance_shape(RAMP_END), 0.0);
+        assert!((arm_out.posture_shape() - (-0.5f64).exp()).abs() < 1e-12);
+        let on_one_foot = StanceInputs {
+            feet_down: 0.5,
+            ..arm_out
+        };
+        assert!((on_one_foot.posture_shape() - 0.25 * arm_out.posture_shape()).abs() < 1e-12);
         // A wider ramp still pays a leg lifted 1.3 rad off, and pays less than nearer in.
         assert_eq!(worst(1.3).worst_joint_ramp(RAMP_END), 0.0);
         let wide = worst(1.3).worst_joint_ramp(2.5);

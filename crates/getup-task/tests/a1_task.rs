@@ -225,11 +225,19 @@ fn the_stance_bonus_falls_with_the_distance_from_standing_the_paper_bonus_does_n
         assert_eq!(name, "success_bonus");
         paid
     };
-    use getup_task::SuccessTest::{Paper, Stance};
+    use getup_task::SuccessTest::{Paper, Posture, Stance};
     let held = bonus(Stance, false);
     assert!(held > 0.49, "{held}");
     let wide = bonus(Stance, true);
     assert!(wide > 0.0 && wide < 0.45, "{wide}");
+    // The posture shape lacks the targets' RBF and the worst-joint ramp: it pays the splayed
+    // stand more, and still less than the held one.
+    let (held_posture, wide_posture) = (bonus(Posture, false), bonus(Posture, true));
+    assert!(held_posture > 0.49, "{held_posture}");
+    assert!(
+        wide_posture > wide && wide_posture < 0.49,
+        "{wide_posture} vs {wide}"
+    );
     assert_eq!(bonus(Paper, true), 0.5);
     assert_eq!(bonus(Paper, false), 0.5);
 }

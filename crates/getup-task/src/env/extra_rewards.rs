@@ -78,6 +78,7 @@ impl FallRecovery {
                 (false, _) => 0.0,
                 (true, SuccessTest::Paper) => 1.0,
                 (true, SuccessTest::Stance) => stance.stance_shape(self.cfg.stance_bonus_ramp_end),
+                (true, SuccessTest::Posture) => stance.posture_shape(),
             };
             let bonus = earned * self.cfg.success_bonus;
             self.last_reward.add("success_bonus", bonus);
