@@ -247,6 +247,9 @@ mod recipe_tests {
         let sigmaban = default_train_config("sigmaban", None, 3, false).unwrap();
         assert_eq!(sigmaban.init, InitMode::Ksi);
         assert!(sigmaban.task.assist.is_on() && sigmaban.validation_postures);
+        use getup_task::SuccessTest;
+        assert_eq!(sigmaban.task.success_bonus_test, SuccessTest::Posture);
+        assert_eq!(a1.task.success_bonus_test, SuccessTest::Stance);
         assert_eq!(sigmaban.seed, 3);
         // An init given on the command line wins over the recipe's.
         let rsi = default_train_config("a1", Some(InitMode::Rsi), 0, false).unwrap();
