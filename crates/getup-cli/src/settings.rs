@@ -250,6 +250,14 @@ mod recipe_tests {
         use getup_task::SuccessTest;
         assert_eq!(sigmaban.task.success_bonus_test, SuccessTest::Posture);
         assert_eq!(a1.task.success_bonus_test, SuccessTest::Stance);
+        assert_eq!(
+            (sigmaban.task.stand_still_reward, sigmaban.task.success_hold_seconds),
+            (0.5, 3.0)
+        );
+        assert_eq!(
+            (a1.task.stand_still_reward, a1.task.success_hold_seconds),
+            (0.0, 0.0)
+        );
         assert_eq!(sigmaban.seed, 3);
         // An init given on the command line wins over the recipe's.
         let rsi = default_train_config("a1", Some(InitMode::Rsi), 0, false).unwrap();
