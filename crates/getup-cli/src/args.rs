@@ -203,7 +203,7 @@ pub(crate) enum Command {
     },
     /// Success rate against uneven terrain, friction or pushes (IV.E, Fig. 10): CSV, JSON, PNG.
     Robustness {
-        /// Policy folders (one per seed).
+        /// Policy folders (one per seed); policies of several robots give one line per robot.
         #[arg(long, required = true, num_args = 1..)]
         policy: Vec<PathBuf>,
         #[arg(long, value_enum)]

@@ -178,7 +178,8 @@ fn run(cli: Cli) -> Result<()> {
             let points = robustness::sweep(&policy, runs, &init, sweep, &values, &out)?;
             for p in &points {
                 println!(
-                    "{sweep:?} {:>5}: success {:5.1} %{}",
+                    "{} {sweep:?} {:>5}: success {:5.1} %{}",
+                    p.robot,
                     p.value,
                     100.0 * p.success_rate,
                     p.fall_rate.map_or(String::new(), |f| format!(

@@ -1,7 +1,7 @@
 //! `getup robustness`: success rate against one changed condition (IV.E.1-3, Fig. 10): uneven
 //! terrain, low friction or sideways pushes, each value evaluated as `getup eval` does.
 
-use crate::eval::{Conditions, EvalSetup, EvalSummary, evaluate_policies};
+use crate::eval::{Conditions, EvalSetup, EvalSummary, evaluate_policies, policy_info};
 use crate::plot::{Series, rate_chart};
 use anyhow::{Context, Result};
 use getup_task::InitMode;
@@ -58,13 +58,25 @@ impl Sweep {
 
 #[derive(Debug, Serialize)]
 pub struct SweepPoint {
+    pub robot: String,
     pub value: f64,
     pub success_rate: f64,
     pub fall_rate: Option<f64>,
     pub runs: usize,
 }
 
-/// Evaluates every value; writes `<sweep>.csv`, `<sweep>.json` and `<sweep>.png` into `out`.
+/// Line colours, one per robot (matplotlib's first six).
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// Evaluates every value for the policies of each robot (one line per robot, as Fig. 10 draws
+/// them); writes `<sweep>.csv`, `<sweep>.json` and `<sweep>.png` into `out`.
 pub fn sweep(
     policies: &[PathBuf],
     runs: usize,
@@ -83,36 +95,41 @@ pub fn sweep(
             anyhow::bail!("--values: {v} is not a {sweep:?} value (friction > 0, others >= 0)");
         }
     }
+    let groups = by_robot(policies)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let bar = indicatif::ProgressBar::new(values.len() as u64).with_style(
+    let bar = indicatif::ProgressBar::new((values.len() * groups.len()) as u64).with_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} values, {elapsed}")
             .expect("template"),
     );
     bar.set_message(format!("{sweep:?}"));
     let mut points = Vec::new();
     let mut summaries: Vec<EvalSummary> = Vec::new();
-    for &v in values {
-        let setup = EvalSetup {
-            init: init.clone(),
-            conditions: sweep.conditions(v),
-            randomize: None,
-        };
-        let s = evaluate_policies(policies, runs, &setup)?;
-        points.push(SweepPoint {
-            value: v,
-            success_rate: s.success_rate,
-            fall_rate: s.fall_rate,
-            runs: s.runs,
-        });
-        summaries.push(s);
-        bar.inc(1);
+    for (robot, group) in &groups {
+        for &v in values {
+            let setup = EvalSetup {
+                init: init.clone(),
+                conditions: sweep.conditions(v),
+                randomize: None,
+            };
+            let s = evaluate_policies(group, runs, &setup)?;
+            points.push(SweepPoint {
+                robot: robot.clone(),
+                value: v,
+                success_rate: s.success_rate,
+                fall_rate: s.fall_rate,
+                runs: s.runs,
+            });
+            summaries.push(s);
+            bar.inc(1);
+        }
     }
     bar.finish_and_clear();
     let name = format!("{sweep:?}").to_lowercase();
-    let mut csv = String::from("value,success_rate,fall_rate,runs\n");
+    let mut csv = String::from("robot,value,success_rate,fall_rate,runs\n");
     for p in &points {
         csv += &format!(
-            "{},{},{},{}\n",
+            "{},{},{},{},{}\n",
+            p.robot,
             p.value,
             p.success_rate,
             p.fall_rate.map_or(String::new(), |f| f.to_string()),
@@ -126,30 +143,67 @@ pub fn sweep(
             &serde_json::json!({ "sweep": sweep, "points": points, "evaluations": summaries }),
         )?,
     )?;
-    let mut series = vec![Series {
-        name: "success rate",
-        points: points.iter().map(|p| (p.value, p.success_rate)).collect(),
-        color: RGBColor(31, 119, 180),
-    }];
-    if sweep == Sweep::Push {
+    // One success line per robot; pushes add how often a standing robot fell, in a lighter shade.
+    let labels: Vec<(String, String)> = groups
+        .iter()
+        .map(|(robot, group)| {
+            let label = if groups.len() == 1 {
+                String::new()
+            } else {
+                format!("{robot}: ")
+            };
+            let n = group.len();
+            let plural = if n == 1 { "policy" } else { "policies" };
+            (
+                format!("{label}success rate ({n} {plural})"),
+                format!("{label}fell after the push"),
+            )
+        })
+        .collect();
+    let mut series = Vec::new();
+    for (k, ((robot, _), (success, fell))) in groups.iter().zip(&labels).enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let of_robot = || points.iter().filter(|p| &p.robot == robot);
         series.push(Series {
-            name: "fell after the push",
-            points: points
-                .iter()
-                .map(|p| (p.value, p.fall_rate.unwrap_or(0.0)))
-                .collect(),
-            color: RGBColor(214, 39, 40),
+            name: success,
+            points: of_robot().map(|p| (p.value, p.success_rate)).collect(),
+            color,
         });
+        if sweep == Sweep::Push {
+            let RGBColor(r, g, b) = color;
+            let light = |c: u8| c + (255 - c) / 2;
+            series.push(Series {
+                name: fell,
+                points: of_robot()
+                    .map(|p| (p.value, p.fall_rate.unwrap_or(0.0)))
+                    .collect(),
+                color: RGBColor(light(r), light(g), light(b)),
+            });
+        }
     }
-    let robot = summaries.first().map_or("", |s| s.robot.as_str());
+    let robots = groups
+        .iter()
+        .map(|(r, _)| r.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
     rate_chart(
         &out.join(format!("{name}.png")),
-        &format!(
-            "{robot}: {name} ({} policies x {runs} runs)",
-            policies.len()
-        ),
+        &format!("{robots}: {name} ({runs} runs per policy and value)"),
         sweep.axis(),
         &series,
     )?;
     Ok(points)
+}
+
+/// The policies grouped by the robot they were trained for, in the order first given.
+fn by_robot(policies: &[PathBuf]) -> Result<Vec<(String, Vec<PathBuf>)>> {
+    let mut groups: Vec<(String, Vec<PathBuf>)> = Vec::new();
+    for p in policies {
+        let robot = policy_info(p)?.robot;
+        match groups.iter_mut().find(|(r, _)| *r == robot) {
+            Some((_, group)) => group.push(p.clone()),
+            None => groups.push((robot, vec![p.clone()])),
+        }
+    }
+    Ok(groups)
 }

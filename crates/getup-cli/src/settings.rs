@@ -251,7 +251,10 @@ mod recipe_tests {
         assert_eq!(sigmaban.task.success_bonus_test, SuccessTest::Posture);
         assert_eq!(a1.task.success_bonus_test, SuccessTest::Stance);
         assert_eq!(
-            (sigmaban.task.stand_still_reward, sigmaban.task.success_hold_seconds),
+            (
+                sigmaban.task.stand_still_reward,
+                sigmaban.task.success_hold_seconds
+            ),
             (0.5, 3.0)
         );
         assert_eq!(

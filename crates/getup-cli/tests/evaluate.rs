@@ -59,7 +59,7 @@ fn robustness_sweep_writes_csv_json_and_plot() {
     assert!(text.contains("Friction"), "{text}");
     let csv = std::fs::read_to_string(dir.join("friction.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
-    assert!(csv.lines().nth(1).unwrap().starts_with("0.3,"));
+    assert!(csv.lines().nth(1).unwrap().starts_with("a1,0.3,"), "{csv}");
     assert!(dir.join("friction.png").is_file() && dir.join("friction.json").is_file());
     // A push sweep also reports how often a standing robot fell.
     let text = getup_ok(&[
@@ -78,6 +78,38 @@ fn robustness_sweep_writes_csv_json_and_plot() {
         dir.to_str().unwrap(),
     ]);
     assert!(text.contains("fell after the push"), "{text}");
+}
+
+/// Fig. 10 draws a line per robot: policies of two robots give each its own rows and line.
+#[test]
+fn robustness_sweep_of_two_robots_keeps_them_apart() {
+    let dir = temp("robustness-robots");
+    let text = getup_ok(&[
+        "robustness",
+        "--policy",
+        POLICY,
+        "results/spotmicro/policy",
+        "--sweep",
+        "friction",
+        "--values",
+        "0.5",
+        "--runs",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        text.contains("a1 Friction") && text.contains("spotmicro Friction"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(dir.join("friction.csv")).unwrap();
+    let robots: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(robots, ["a1", "spotmicro"], "{csv}");
+    assert!(dir.join("friction.png").is_file());
 }
 
 #[test]
