@@ -12,7 +12,6 @@ use crate::run_config::TrainConfig;
 use anyhow::{Context, Result, bail};
 use getup_task::InitMode;
 use getup_task::curve::read_curve;
-use plotters::style::RGBColor;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 
@@ -256,12 +255,6 @@ fn run_one(
 /// Mean and standard deviation of the test return per initialisation and episode, over the
 /// seeds that reached that episode; written as CSV and drawn with a band.
 fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
-    const COLORS: [RGBColor; 4] = [
-        RGBColor(200, 40, 40),
-        RGBColor(40, 90, 200),
-        RGBColor(40, 160, 60),
-        RGBColor(150, 60, 170),
-    ];
     let mut csv =
         String::from("init,episode,mean_test_return,std_test_return,seeds,test_success_rate\n");
     let mut bands = Vec::new();
@@ -290,7 +283,7 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         }
         bands.push(Band {
             name: format!("{init} ({} seeds)", curves.len()),
-            color: COLORS[k % COLORS.len()],
+            color: crate::plot::PALETTE[k % crate::plot::PALETTE.len()],
             points,
         });
     }

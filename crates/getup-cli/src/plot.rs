@@ -23,6 +23,16 @@ pub struct Series<'a> {
     pub color: RGBColor,
 }
 
+/// Line colours for series that are compared (runs, initialisations, robots), in order.
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(200, 40, 40),
+    RGBColor(40, 90, 200),
+    RGBColor(30, 150, 60),
+    RGBColor(220, 140, 20),
+    RGBColor(130, 60, 170),
+    RGBColor(90, 90, 90),
+];
+
 /// A line chart of several series, written as a PNG.
 pub fn line_chart(
     path: &Path,

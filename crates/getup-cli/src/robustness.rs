@@ -2,7 +2,7 @@
 //! terrain, low friction or sideways pushes, each value evaluated as `getup eval` does.
 
 use crate::eval::{Conditions, EvalSetup, EvalSummary, evaluate_policies, policy_info};
-use crate::plot::{Series, rate_chart};
+use crate::plot::{PALETTE, Series, rate_chart};
 use anyhow::{Context, Result};
 use getup_task::InitMode;
 use plotters::style::RGBColor;
@@ -64,16 +64,6 @@ pub struct SweepPoint {
     pub fall_rate: Option<f64>,
     pub runs: usize,
 }
-
-/// Line colours, one per robot (matplotlib's first six).
-const COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
 
 /// Evaluates every value for the policies of each robot (one line per robot, as Fig. 10 draws
 /// them); writes `<sweep>.csv`, `<sweep>.json` and `<sweep>.png` into `out`.
@@ -162,7 +152,7 @@ pub fn sweep(
         .collect();
     let mut series = Vec::new();
     for (k, ((robot, _), (success, fell))) in groups.iter().zip(&labels).enumerate() {
-        let color = COLORS[k % COLORS.len()];
+        let color = PALETTE[k % PALETTE.len()];
         let of_robot = || points.iter().filter(|p| &p.robot == robot);
         series.push(Series {
             name: success,

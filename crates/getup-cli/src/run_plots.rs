@@ -164,14 +164,6 @@ pub fn plot_runs(
     if y == "stood_from" {
         return plot_run_postures(curves, out);
     }
-    const COLORS: [RGBColor; 6] = [
-        RGBColor(200, 40, 40),
-        RGBColor(40, 90, 200),
-        RGBColor(30, 150, 60),
-        RGBColor(220, 140, 20),
-        RGBColor(130, 60, 170),
-        RGBColor(90, 90, 90),
-    ];
     let mut names = Vec::new();
     let mut points = Vec::new();
     for (i, c) in curves.iter().enumerate() {
@@ -228,7 +220,7 @@ pub fn plot_runs(
         .map(|(i, (n, p))| Series {
             name: n,
             points: p,
-            color: COLORS[i % COLORS.len()],
+            color: crate::plot::PALETTE[i % crate::plot::PALETTE.len()],
         })
         .collect();
     let x_label = match x {
