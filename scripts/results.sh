@@ -20,7 +20,16 @@ for sweep in terrain friction push; do
   $getup robustness --policy "$sm" --sweep "$sweep" --runs 20 --out results/spotmicro/robustness
 done
 $getup analyze --policy "$sm" --runs 10 --out results/spotmicro/analysis
-for robot in spotmicro b1 jueying_pro sigmaban valkyrie; do
+# B1 and Jueying Pro with the stance recipe (docs/stance.md): the policy, and its run's folder.
+for robot in b1 jueying_pro; do
+  d="results/$robot/stance-run"
+  $getup eval --policy "results/$robot/policy" --runs 60 --json "$d/eval-rsi-60.json" | grep -E "success rate|on all feet"
+  $getup analyze --policy "results/$robot/policy" --runs 10 --out "$d/analysis"
+  mkdir -p runs
+  $getup render --policy "results/$robot/policy" --init posture:supine --seconds 8 --fps 10 --out "runs/$robot-supine.gif" \
+    --strip "$d/supine.png" --strip-frames 5 --width 320 --height 240
+done
+for robot in spotmicro sigmaban valkyrie; do
   p="results/$robot/policy"
   [ -f "$p/policy.json" ] || continue
   $getup eval --policy "$p" --runs 60 --json "results/$robot/eval-rsi-60.json" | grep -E "success rate|on all feet|by start"
@@ -54,8 +63,9 @@ $getup render --policy "$sl/best" --init posture:half_kneeling --seconds 3 --fps
   --strip "$sl/half-kneeling.png" --strip-frames 5 --width 320 --height 240
 # The quadrupeds with configs/replay-bonus.toml (README, "B1, a third time"): 60 and 200 falls,
 # and the validation curves against the earlier runs.
-for d in results/b1 results/jueying_pro results/a1-replay-bonus results/spotmicro-replay-bonus; do
-  $getup eval --policy "$d/policy" --runs 200 --json "$d/eval-rsi-200.json" | grep -E "success rate|on all feet|by start"
+# (B1's and Jueying Pro's are the clip-era policies now; their stance-recipe policies: docs/stance.md.)
+for p in results/b1/clip-era-policy results/jueying_pro/clip-era-policy results/a1-replay-bonus/policy results/spotmicro-replay-bonus/policy; do
+  $getup eval --policy "$p" --runs 200 --json "$(dirname "$p")/eval-rsi-200.json" | grep -E "success rate|on all feet|by start"
 done
 for d in results/a1-replay-bonus results/spotmicro-replay-bonus; do
   $getup eval --policy "$d/policy" --runs 60 --json "$d/eval-rsi-60.json" | grep -E "success rate|on all feet|by start"

@@ -242,6 +242,7 @@ fn committed_stance_policies_still_stand_on_all_feet() {
         ("results/a1/policy", 6, 5),
         ("results/spotmicro/stance-policy", 6, 5),
         ("results/jueying_pro/policy", 4, 3),
+        ("results/b1/policy", 4, 3),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
         assert!(
