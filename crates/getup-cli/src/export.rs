@@ -109,13 +109,6 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             robot.name()
         );
     }
-    if task.action_mode != getup_task::ActionMode::Range {
-        bail!(
-            "this policy acts in deltas on the measured joint angles (`action_mode = \"delta\"`, \
-             a setting under measurement, docs/humanoids.md): the deploy runtime maps range \
-             actions only, so it is not exported"
-        );
-    }
     let env = FallRecovery::new(robot.clone(), task.clone(), getup_task::InitMode::Rsi)
         .map_err(anyhow::Error::msg)?;
     let joints = robot

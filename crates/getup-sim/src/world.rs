@@ -34,8 +34,6 @@ pub struct World {
     balance_on: bool,
     /// Wall-clock time spent inside MuJoCo's step, for `getup bench`'s task overhead.
     physics_time: std::time::Duration,
-    /// MuJoCo steps per PD step, the torque held between them (`set_physics_steps_per_pd`).
-    physics_steps_per_pd: usize,
 }
 
 impl World {
@@ -57,7 +55,6 @@ impl World {
             balanced: vec![0.0; dof],
             balance_on: true,
             physics_time: std::time::Duration::ZERO,
-            physics_steps_per_pd: 1,
         };
         w.data.forward();
         w
@@ -203,22 +200,9 @@ impl World {
             applied[j.dof] = t;
         }
         let t = std::time::Instant::now();
-        let mut health = StepHealth::Ok;
-        for _ in 0..self.physics_steps_per_pd {
-            self.data.step();
-            health = self.health();
-            if health == StepHealth::Unstable {
-                break;
-            }
-        }
+        self.data.step();
         self.physics_time += t.elapsed();
-        health
-    }
-
-    /// Physics steps under each [`Self::pd_step`] (1: physics at the PD rate); the PD torque is
-    /// computed once and held across them, as a motor driver running slower than the physics.
-    pub fn set_physics_steps_per_pd(&mut self, steps: usize) {
-        self.physics_steps_per_pd = steps.max(1);
+        self.health()
     }
 
     /// Per-joint factors on each motor's torque and on Kp and Kd (domain randomisation; all 1

@@ -13,12 +13,12 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 pub struct TaskConfig {
     /// Policy rate (Hz), III.C.
     pub policy_hz: f64,
-    /// PD control rate (Hz), III.C; the physics rate unless `physics_steps_per_pd` says more.
+    /// PD control rate (Hz), III.C, and the physics rate.
     pub pd_hz: f64,
-    /// Physics steps under each PD step, the torque held between them. 1 (the paper: physics
-    /// at the PD rate); the authors' 2020 humanoid runs used 2 (1 kHz physics under the 500 Hz
-    /// PD; `../shared/reference-robots/paper_authors_training_configs.md`).
-    pub physics_steps_per_pd: usize,
+    /// Removed: physics steps under each PD step (the authors' 1 kHz physics under the 500 Hz
+    /// PD, docs/humanoids.md run 18: 39/60 against 59/60). Read from older files at 1 only.
+    #[serde(skip_serializing)]
+    pub physics_steps_per_pd: Option<usize>,
     /// Training episode length (s): early termination, III.B.2. Evaluations (`getup eval`,
     /// validation falls) always judge at the end of the paper's 10 s, the default here (the
     /// authors trained their humanoids on 5 s episodes and tested them on 10 s).
@@ -98,17 +98,16 @@ pub struct TaskConfig {
     /// all feet (docs/stance.md); a robot standing with a leg lifted further off earns no
     /// gradient towards putting it down.
     pub stance_bonus_ramp_end: f64,
-    /// How an action becomes PD targets: "range" (III.C, the default: each joint's action
-    /// range, around `action_center_posture`) or "delta" (beyond the paper: the measured joint
-    /// angle plus `delta_action_scale` rad per action unit, clamped to the range; MuJoCo
-    /// Playground's getup and HoST act so).
-    pub action_mode: ActionMode,
-    /// With `action_mode = "delta"`: radians per action unit. 0.25 rad a policy step (25 Hz)
-    /// is 6 rad/s, about a humanoid servo's no-load speed (Sigmaban's MX-106: 4.7 rad/s).
-    pub delta_action_scale: f64,
+    /// Removed: actions as deltas on the measured joint angles (`"delta"`, Playground's and
+    /// HoST's; docs/humanoids.md run 20: 11/60 at 251 episodes). Older files hold `"range"`,
+    /// III.C's map, which is the only one now; their `delta_action_scale` is ignored.
+    #[serde(skip_serializing)]
+    pub action_mode: Option<String>,
+    #[serde(skip_serializing)]
+    pub delta_action_scale: Option<f64>,
     /// Beyond the paper: a stand-still reward (MuJoCo Playground's getup), this much times
     /// exp(-0.5 |a - a_hold|^2) on every step that passes IV.E's success test, where a_hold is
-    /// the action that holds the measured posture (0 with delta actions). 0: off.
+    /// the action that holds the measured posture. 0: off.
     pub stand_still_reward: f64,
     /// Beyond the paper: a posture reward, this much times the stance bonus's shape
     /// (`StanceInputs::posture_closeness` x the share of feet down, squared) on every step whose
@@ -143,14 +142,6 @@ pub struct TaskConfig {
     pub assist: Assist,
 }
 
-/// How an action becomes PD targets (see `TaskConfig::action_mode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ActionMode {
-    Range,
-    Delta,
-}
-
 /// How the success bonus is earned (`TaskConfig::success_bonus_test`; `crate::stance`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -165,7 +156,7 @@ impl Default for TaskConfig {
         TaskConfig {
             policy_hz: 25.0,
             pd_hz: 500.0,
-            physics_steps_per_pd: 1,
+            physics_steps_per_pd: None,
             episode_seconds: 10.0,
             state_filter_order: 2,
             state_filter_hz: 10.0,
@@ -188,8 +179,8 @@ impl Default for TaskConfig {
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,
             stance_bonus_ramp_end: 1.2,
-            action_mode: ActionMode::Range,
-            delta_action_scale: 0.25,
+            action_mode: None,
+            delta_action_scale: None,
             stand_still_reward: 0.0,
             posture_reward: 0.0,
             overspeed_penalty: 0.0,
@@ -208,14 +199,9 @@ impl TaskConfig {
         (self.pd_hz / self.policy_hz).round() as usize
     }
 
-    /// The PD period (s).
+    /// The PD period and MuJoCo's timestep (s).
     pub fn timestep(&self) -> f64 {
         1.0 / self.pd_hz
-    }
-
-    /// MuJoCo's timestep (s): the PD period over `physics_steps_per_pd`.
-    pub fn physics_timestep(&self) -> f64 {
-        self.timestep() / self.physics_steps_per_pd as f64
     }
 
     /// Policy steps the success test must hold in a row to end a training episode early
@@ -298,11 +284,21 @@ impl TaskConfig {
                 ));
             }
         }
-        if self.physics_steps_per_pd == 0 {
-            return Err("physics_steps_per_pd must be >= 1".into());
+        if self.physics_steps_per_pd.is_some_and(|n| n != 1) {
+            return Err(
+                "`physics_steps_per_pd` was removed (the authors' 1 kHz timing lost: \
+                 docs/humanoids.md run 18); delete it from the file"
+                    .into(),
+            );
+        }
+        if self.action_mode.as_ref().is_some_and(|m| m != "range") {
+            return Err(
+                "`action_mode` was removed (delta actions lost: docs/humanoids.md run \
+                 20); delete it from the file"
+                    .into(),
+            );
         }
         for (name, v) in [
-            ("delta_action_scale", self.delta_action_scale),
             ("stand_still_reward", self.stand_still_reward),
             ("posture_reward", self.posture_reward),
             ("overspeed_penalty", self.overspeed_penalty),
@@ -311,11 +307,6 @@ impl TaskConfig {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(format!("{name} ({v}) must be >= 0"));
             }
-        }
-        if self.action_mode == ActionMode::Delta && !(self.delta_action_scale > 0.0) {
-            return Err(
-                "action_mode = \"delta\" needs delta_action_scale > 0 (rad per action unit)".into(),
-            );
         }
         self.randomize.check()?;
         self.assist.check()?;

@@ -15,7 +15,7 @@ pub mod stance;
 pub mod validation;
 
 // The robot-side pieces live in getup-deploy, so a deployed policy runs the same code.
-pub use config::{ActionMode, SuccessTest, TaskConfig};
+pub use config::{SuccessTest, TaskConfig};
 pub use env::{
     FallRecovery, KeptStart, ObsLayout, Push, Status, check_postures_settle, observation_size,
 };

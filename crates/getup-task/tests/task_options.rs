@@ -1,67 +1,17 @@
-//! The task options beyond the paper that the humanoid runs measure (docs/humanoids.md): delta
-//! actions, the stand-still reward, the success-hold termination and physics under the PD rate.
+//! The task options beyond the paper that the humanoid and stance runs measure
+//! (docs/humanoids.md, docs/stance.md): the stand-still reward, the success-hold termination,
+//! the posture reward, the stance ramp, the overspeed penalty, and the settings that were removed.
 
 mod common;
 use common::a1;
 use getup_rl::Env;
-use getup_task::{ActionMode, FallRecovery, InitMode, TaskConfig};
+use getup_task::{FallRecovery, InitMode, TaskConfig};
 
 fn standing(cfg: TaskConfig) -> (FallRecovery, Vec<f32>) {
     let mut e = FallRecovery::new(a1(), cfg, InitMode::Posture("standing".into())).unwrap();
     let mut obs = vec![0.0f32; e.obs_dim()];
     e.reset(0, &mut obs);
     (e, obs)
-}
-
-fn joint_angles(e: &FallRecovery) -> Vec<f64> {
-    let mut q = vec![0.0; e.robot().dof()];
-    e.world().joint_positions(&mut q);
-    q
-}
-
-#[test]
-fn delta_actions_move_targets_from_the_measured_angles_within_the_range() {
-    let cfg = TaskConfig {
-        action_mode: ActionMode::Delta,
-        delta_action_scale: 0.2,
-        ..TaskConfig::default()
-    };
-    let (mut e, mut obs) = standing(cfg);
-    let q = joint_angles(&e);
-    let range = e.robot().joints[2].action_range;
-    for (i, &qi) in q.iter().enumerate() {
-        assert!((e.action_to_target(i, 0.0) - qi).abs() < 1e-12);
-        let up = e.action_to_target(i, 0.5);
-        assert!((up - (qi + 0.1)).abs() < 1e-12 || up == e.robot().joints[i].action_range[1]);
-        assert!((e.target_to_action(i, qi + 0.05) - 0.25).abs() < 1e-9);
-    }
-    // Clamped to the joint's range however far the action asks.
-    let far = e.action_to_target(2, 1.0e6);
-    assert_eq!(far, range[1]);
-    // The action that holds the measured posture (the smoothing loss's reference) is zero.
-    let mut hold = vec![1.0f32; e.act_dim()];
-    assert!(e.action_reference(&mut hold));
-    assert!(hold.iter().all(|&h| h.abs() < 1e-6), "{hold:?}");
-    // Zeros command the angles measured at each step: the filtered PD targets trail the
-    // measured posture (which sags without a correction) instead of holding the standing one.
-    let zero = vec![0.0f32; e.act_dim()];
-    for _ in 0..25 {
-        e.step(&zero, &mut obs);
-    }
-    let now = joint_angles(&e);
-    let trail = e
-        .pd_targets()
-        .iter()
-        .zip(&now)
-        .map(|(t, q)| (t - q).abs())
-        .fold(0.0, f64::max);
-    assert!(trail < 0.05, "{trail}");
-    let bad = TaskConfig {
-        action_mode: ActionMode::Delta,
-        delta_action_scale: 0.0,
-        ..TaskConfig::default()
-    };
-    assert!(bad.check().unwrap_err().contains("delta_action_scale"));
 }
 
 #[test]
@@ -122,37 +72,24 @@ fn a_held_success_ends_a_training_episode_but_not_an_evaluation() {
     }
 }
 
+/// Delta actions and physics under the PD rate lost their runs (docs/humanoids.md, runs 18 and
+/// 20) and were removed: the files written while they existed still read at the values that
+/// changed nothing, and a file asking for either is refused by name.
 #[test]
-fn physics_under_the_pd_rate_keeps_time_and_stands_the_same() {
-    let finer = TaskConfig {
-        physics_steps_per_pd: 2,
-        ..TaskConfig::default()
-    };
-    let (mut plain, mut obs) = standing(TaskConfig::default());
-    let (mut fine, _) = standing(finer);
-    assert_eq!(fine.world().timestep(), plain.world().timestep() / 2.0);
-    let (t0, f0) = (plain.world().time(), fine.world().time());
-    let hold = plain.hold_action();
-    for _ in 0..25 {
-        plain.step(&hold, &mut obs);
-        fine.step(&hold, &mut obs);
+fn removed_action_and_physics_settings_read_from_older_files_at_their_inert_values_only() {
+    let older = "physics_steps_per_pd = 1\naction_mode = \"range\"\ndelta_action_scale = 0.25\n";
+    let cfg: TaskConfig = toml::from_str(older).unwrap();
+    assert!(cfg.check().is_ok());
+    let written = toml::to_string(&cfg).unwrap();
+    assert!(!written.contains("action_mode") && !written.contains("physics_steps_per_pd"));
+    for (line, name) in [
+        ("physics_steps_per_pd = 2", "physics_steps_per_pd"),
+        ("action_mode = \"delta\"", "action_mode"),
+    ] {
+        let cfg: TaskConfig = toml::from_str(line).unwrap();
+        let err = cfg.check().unwrap_err();
+        assert!(err.contains(name) && err.contains("was removed"), "{err}");
     }
-    // One second of policy steps is one second of physics either way.
-    assert!((plain.world().time() - t0 - 1.0).abs() < 1e-9);
-    assert!((fine.world().time() - f0 - 1.0).abs() < 1e-9);
-    // The same stand, integrated finer: the base within a centimetre, not bit-identical.
-    let (p, f) = (plain.world().base_position(), fine.world().base_position());
-    let gap = ((p[0] - f[0]).powi(2) + (p[1] - f[1]).powi(2) + (p[2] - f[2]).powi(2)).sqrt();
-    assert!(gap < 0.01 && gap > 0.0, "{gap}");
-    assert!(
-        TaskConfig {
-            physics_steps_per_pd: 0,
-            ..TaskConfig::default()
-        }
-        .check()
-        .unwrap_err()
-        .contains("physics_steps_per_pd")
-    );
 }
 
 #[test]

@@ -18,7 +18,6 @@
 
 use crate::action_map::JointActionMap;
 use crate::analysis::RunPeaks;
-use crate::config::ActionMode;
 use crate::config::TaskConfig;
 use crate::filter::Butterworth;
 use crate::init::InitMode;
@@ -248,8 +247,7 @@ impl FallRecovery {
             .standing()
             .map(|p| p.joints.clone())
             .ok_or_else(|| "the spec has no standing posture".to_string())?;
-        let mut world = World::new(robot, cfg.physics_timestep());
-        world.set_physics_steps_per_pd(cfg.physics_steps_per_pd);
+        let mut world = World::new(robot, cfg.timestep());
         world.set_balance_reflex(cfg.balance_reflex);
         world.set_motor_model(cfg.motor_model);
         Ok(FallRecovery {
@@ -361,29 +359,16 @@ impl FallRecovery {
             .collect()
     }
 
-    /// Maps an action in (-1, 1) onto a target angle. With range actions (III.C) onto the
-    /// joint's action range [lo, hi]: -1 -> lo, 0 -> the centre, +1 -> hi (see
-    /// `TaskConfig::action_center_posture`); with delta actions onto the joint's measured angle
-    /// plus `delta_action_scale` per unit, clamped to [lo, hi].
+    /// Maps an action in (-1, 1) onto a target angle in the joint's action range [lo, hi]
+    /// (III.C): -1 -> lo, 0 -> the centre, +1 -> hi (see `TaskConfig::action_center_posture`).
     pub fn action_to_target(&self, joint: usize, a: f64) -> f64 {
-        let map = &self.action_maps[joint];
-        match self.cfg.action_mode {
-            ActionMode::Range => map.to_target(a),
-            ActionMode::Delta => {
-                (self.joint_angle(joint) + a * self.cfg.delta_action_scale).clamp(map.lo, map.hi)
-            }
-        }
+        self.action_maps[joint].to_target(a)
     }
 
-    /// The inverse of [`Self::action_to_target`] in the current state: the action that
-    /// commands the angle `q` (clipped to [-1, 1]).
+    /// The inverse of [`Self::action_to_target`]: the action that commands the angle `q`
+    /// (clipped to [-1, 1]).
     pub fn target_to_action(&self, joint: usize, q: f64) -> f64 {
-        match self.cfg.action_mode {
-            ActionMode::Range => self.action_maps[joint].to_action(q),
-            ActionMode::Delta => {
-                ((q - self.joint_angle(joint)) / self.cfg.delta_action_scale).clamp(-1.0, 1.0)
-            }
-        }
+        self.action_maps[joint].to_action(q)
     }
 
     /// The measured angle of a joint (rad, spec joint order).
