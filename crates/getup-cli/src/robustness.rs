@@ -88,8 +88,10 @@ pub fn sweep(
     let groups = by_robot(policies)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let bar = indicatif::ProgressBar::new((values.len() * groups.len()) as u64).with_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} values, {elapsed}")
-            .expect("template"),
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} evaluations (robot x value), {elapsed}",
+        )
+        .expect("template"),
     );
     bar.set_message(format!("{sweep:?}"));
     let mut points = Vec::new();

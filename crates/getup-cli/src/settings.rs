@@ -123,13 +123,18 @@ pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> 
     if let Some(u) = args.updates_per_step {
         cfg.learner.updates_per_step = u;
     }
-    cfg.sac.check().map_err(|e| {
-        let from = args
-            .config
-            .as_ref()
-            .map_or("the defaults".into(), |p| p.display().to_string());
-        anyhow::anyhow!("{from}: [sac] {e}")
-    })?;
+    // Checked before the run folder's config.toml is written: a refused (removed) setting is
+    // not written, so a later --resume would otherwise run without it, unwarned.
+    let from = args
+        .config
+        .as_ref()
+        .map_or("the defaults".into(), |p| p.display().to_string());
+    cfg.sac
+        .check()
+        .map_err(|e| anyhow::anyhow!("{from}: [sac] {e}"))?;
+    cfg.task
+        .check()
+        .map_err(|e| anyhow::anyhow!("{from}: [task] {e}"))?;
     Ok(cfg)
 }
 

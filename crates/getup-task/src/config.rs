@@ -5,7 +5,7 @@ use crate::assist::Assist;
 use crate::randomize::Randomize;
 use getup_env::Retired;
 use getup_sim::MotorModel;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -17,7 +17,7 @@ pub struct TaskConfig {
     pub pd_hz: f64,
     /// Removed: physics steps under each PD step (the authors' 1 kHz physics under the 500 Hz
     /// PD, docs/humanoids.md run 18: 39/60 against 59/60). Read from older files at 1 only.
-    #[serde(skip_serializing)]
+    #[serde(skip_serializing, deserialize_with = "removed_physics_steps")]
     pub physics_steps_per_pd: Option<usize>,
     /// Training episode length (s): early termination, III.B.2. Evaluations (`getup eval`,
     /// validation falls) always judge at the end of the paper's 10 s, the default here (the
@@ -61,14 +61,14 @@ pub struct TaskConfig {
     /// Internals, no longer settings (the pool of [`crate::env::FAILED_START_POOL`] starts, at
     /// most [`crate::env::FAILED_START_TRIES`] replays each): older files that hold the fixed
     /// value still read, another value is refused by name.
-    #[serde(skip_serializing)]
+    #[serde(skip_serializing, deserialize_with = "removed_pool")]
     pub failed_start_pool: Option<usize>,
-    #[serde(skip_serializing)]
+    #[serde(skip_serializing, deserialize_with = "removed_tries")]
     pub failed_start_tries: Option<usize>,
     /// RSI starts settle this long before the episode (0 in training: "dropped above the ground").
     pub rsi_settle_seconds: f64,
     /// No longer a setting ([`crate::env::RSI_MAX_TRIES`]), read from older files as above.
-    #[serde(skip_serializing)]
+    #[serde(skip_serializing, deserialize_with = "removed_rsi_tries")]
     pub rsi_max_tries: Option<usize>,
     /// The key posture the zero action maps onto. The action still spans each joint's whole
     /// range (III.C: "re-scaled to the limits of each joint"), linearly on either side of this
@@ -101,16 +101,16 @@ pub struct TaskConfig {
     /// Removed: actions as deltas on the measured joint angles (`"delta"`, Playground's and
     /// HoST's; docs/humanoids.md run 20: 11/60 at 251 episodes). Older files hold `"range"`,
     /// III.C's map, which is the only one now; their `delta_action_scale` is ignored.
-    #[serde(skip_serializing)]
+    #[serde(skip_serializing, deserialize_with = "removed_action_mode")]
     pub action_mode: Option<String>,
-    #[serde(skip_serializing)]
+    #[serde(skip_serializing, deserialize_with = "ignored")]
     pub delta_action_scale: Option<f64>,
     /// Beyond the paper: a stand-still reward (MuJoCo Playground's getup), this much times
     /// exp(-0.5 |a - a_hold|^2) on every step that passes IV.E's success test, where a_hold is
     /// the action that holds the measured posture. 0: off.
     pub stand_still_reward: f64,
-    /// Beyond the paper: a posture reward, this much times the stance bonus's shape
-    /// (`StanceInputs::posture_closeness` x the share of feet down, squared) on every step whose
+    /// Beyond the paper: a posture reward, this much times the stance shape
+    /// (`StanceInputs::stance_shape`, whatever `success_bonus_test` says) on every step whose
     /// base is upright (roll and pitch within `success_max_tilt`), standing or not yet, so that
     /// the legs are pulled toward the standing posture while the robot rises, where the feet
     /// are placed (MuJoCo Playground's getup pays its posture term on upright steps). 0: off.
@@ -284,14 +284,14 @@ impl TaskConfig {
                 ));
             }
         }
-        if self.physics_steps_per_pd.is_some_and(|n| n != 1) {
+        if self.physics_steps_per_pd.is_some() {
             return Err(
                 "`physics_steps_per_pd` was removed (the authors' 1 kHz timing lost: \
                  docs/humanoids.md run 18); delete it from the file"
                     .into(),
             );
         }
-        if self.action_mode.as_ref().is_some_and(|m| m != "range") {
+        if self.action_mode.is_some() {
             return Err(
                 "`action_mode` was removed (delta actions lost: docs/humanoids.md run \
                  20); delete it from the file"
@@ -317,6 +317,43 @@ impl TaskConfig {
     }
 }
 
+/// A removed setting as an older file held it: None where it held `inert` (what every file of
+/// its time wrote, and what the code now does), so that the settings compare equal to a file
+/// without it (`--resume` checks the saved task against the run's); any other value is kept for
+/// [`TaskConfig::check`] to refuse by name.
+fn removed<'de, D: Deserializer<'de>, T: Deserialize<'de> + PartialEq>(
+    d: D,
+    inert: T,
+) -> Result<Option<T>, D::Error> {
+    Ok(Option::<T>::deserialize(d)?.filter(|v| *v != inert))
+}
+
+fn removed_physics_steps<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    removed(d, 1)
+}
+
+fn removed_action_mode<'de, D: Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    removed(d, "range".to_string())
+}
+
+fn removed_pool<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    removed(d, crate::env::FAILED_START_POOL)
+}
+
+fn removed_tries<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    removed(d, crate::env::FAILED_START_TRIES)
+}
+
+fn removed_rsi_tries<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    removed(d, crate::env::RSI_MAX_TRIES)
+}
+
+/// A removed setting whose value never mattered alone (`delta_action_scale`): read, dropped.
+fn ignored<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    serde::de::IgnoredAny::deserialize(d)?;
+    Ok(None)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -327,6 +364,8 @@ mod tests {
         let old = "failed_start_pool = 32\nfailed_start_tries = 3\nrsi_max_tries = 1000\n";
         let cfg: TaskConfig = toml::from_str(old).unwrap();
         assert!(cfg.check().is_ok());
+        // Equal to the settings without them, as `--resume` compares a saved task with the run's.
+        assert_eq!(cfg, TaskConfig::default());
         assert!(!toml::to_string(&cfg).unwrap().contains("rsi_max_tries"));
         for (key, value) in [
             ("failed_start_pool", 8),

@@ -60,9 +60,9 @@ impl StanceInputs {
     }
 
     /// The measured joints' RBF alone times the square of the share of feet down: the stance
-    /// shape without the targets' RBF and the worst-joint ramp (the bonus of sessions 13-18).
-    /// A humanoid standing with an arm held 1.3 rad out (Sigmaban, docs/humanoids.md run 18)
-    /// earns nothing from the ramp, so this keeps paying its stands.
+    /// shape without the targets' RBF and the worst-joint ramp (the bonus of docs/humanoids.md
+    /// runs 12-18). A humanoid standing with an arm held 0.7-1.3 rad out (Sigmaban, runs 18-19)
+    /// earns little or nothing from the ramp; this keeps paying its stands.
     pub fn posture_shape(&self) -> f64 {
         let rbf = (-2.0 * (self.joint_rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
         rbf * self.feet_down * self.feet_down

@@ -80,6 +80,14 @@ fn removed_action_and_physics_settings_read_from_older_files_at_their_inert_valu
     let older = "physics_steps_per_pd = 1\naction_mode = \"range\"\ndelta_action_scale = 0.25\n";
     let cfg: TaskConfig = toml::from_str(older).unwrap();
     assert!(cfg.check().is_ok());
+    // The same settings as a file without them: a run of that time resumes (its checkpoint's
+    // task is compared with its config.toml's) however often.
+    assert_eq!(cfg, TaskConfig::default());
+    let header: TaskConfig = serde_json::from_value(serde_json::json!({
+        "physics_steps_per_pd": 1, "action_mode": "range", "delta_action_scale": 0.25
+    }))
+    .unwrap();
+    assert_eq!(header, TaskConfig::default());
     let written = toml::to_string(&cfg).unwrap();
     assert!(!written.contains("action_mode") && !written.contains("physics_steps_per_pd"));
     for (line, name) in [
