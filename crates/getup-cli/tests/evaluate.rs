@@ -223,7 +223,7 @@ fn committed_policies_still_stand_from_seeded_falls() {
         ("results/sigmaban/policy", 6, 5),
         // A robot nobody bundled (docs/robots.md's worked example), from its policy's own copy.
         ("results/go1/policy", 4, 3),
-        // Valkyrie, 54/60 over eval's 60 falls.
+        // Valkyrie, 60/60 over eval's 60 falls.
         ("results/valkyrie/policy", 4, 2),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
