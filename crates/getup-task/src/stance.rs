@@ -49,8 +49,7 @@ impl StanceInputs {
     /// alone left 0.43 rad rms, with the targets' RBF too 0.27. `ramp_end`: see
     /// [`Self::worst_joint_ramp`].
     pub fn posture_closeness(&self, ramp_end: f64) -> f64 {
-        let rbf = |rms: f64| (-2.0 * (rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
-        rbf(self.joint_rms) * rbf(self.target_rms) * self.worst_joint_ramp(ramp_end)
+        posture_rbf(self.joint_rms) * posture_rbf(self.target_rms) * self.worst_joint_ramp(ramp_end)
     }
 
     /// What the stance bonus and the posture reward pay per unit of weight: the closeness to
@@ -64,8 +63,7 @@ impl StanceInputs {
     /// runs 12-18). A humanoid standing with an arm held 0.7-1.3 rad out (Sigmaban, runs 18-19)
     /// earns little or nothing from the ramp; this keeps paying its stands.
     pub fn posture_shape(&self) -> f64 {
-        let rbf = (-2.0 * (self.joint_rms / POSTURE_BONUS_WIDTH).powi(2)).exp();
-        rbf * self.feet_down * self.feet_down
+        posture_rbf(self.joint_rms) * self.feet_down * self.feet_down
     }
 
     /// 1 while the joint furthest from standing is within the stance test's tolerance, falling
@@ -85,6 +83,11 @@ impl StanceInputs {
             && self.speed <= STANCE_MAX_SPEED
             && self.turn_rate <= STANCE_MAX_TURN_RATE
     }
+}
+
+/// Eq. (4)'s RBF of an rms offset from standing (rad), of width `POSTURE_BONUS_WIDTH`.
+fn posture_rbf(rms: f64) -> f64 {
+    (-2.0 * (rms / POSTURE_BONUS_WIDTH).powi(2)).exp()
 }
 
 /// Policy steps in a row the stance must hold to pass, at `policy_hz`.
