@@ -1,7 +1,7 @@
 //! The environment interface the learner drives. It names no simulator.
 
 pub mod retired;
-pub use retired::Retired;
+pub use retired::{Retired, retired_unless};
 
 /// What one environment step reports besides the next observation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -81,6 +81,18 @@ impl<'de> serde::Deserialize<'de> for Retired {
     }
 }
 
+/// For `#[serde(deserialize_with)]`: a removed setting whose value that did nothing was `inert`
+/// (1 steps, `"range"`), not 0: [`Retired::Inert`] when absent or `inert`, else [`Retired::Set`].
+pub fn retired_unless<'de, D: Deserializer<'de>, T: serde::Deserialize<'de> + PartialEq>(
+    d: D,
+    inert: T,
+) -> Result<Retired, D::Error> {
+    Ok(match <Option<T> as serde::Deserialize>::deserialize(d)? {
+        Some(v) if v != inert => Retired::Set,
+        _ => Retired::Inert,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 
 use crate::assist::Assist;
 use crate::randomize::Randomize;
-use getup_env::Retired;
+use getup_env::{Retired, retired_unless};
 use getup_sim::MotorModel;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
@@ -18,7 +18,7 @@ pub struct TaskConfig {
     /// Removed: physics steps under each PD step (the authors' 1 kHz physics under the 500 Hz
     /// PD, docs/humanoids.md run 18: 39/60 against 59/60). Read from older files at 1 only.
     #[serde(skip_serializing, deserialize_with = "removed_physics_steps")]
-    pub physics_steps_per_pd: Option<usize>,
+    pub physics_steps_per_pd: Retired,
     /// Training episode length (s): early termination, III.B.2. Evaluations (`getup eval`,
     /// validation falls) always judge at the end of the paper's 10 s, the default here (the
     /// authors trained their humanoids on 5 s episodes and tested them on 10 s).
@@ -62,14 +62,14 @@ pub struct TaskConfig {
     /// most [`crate::env::FAILED_START_TRIES`] replays each): older files that hold the fixed
     /// value still read, another value is refused by name.
     #[serde(skip_serializing, deserialize_with = "removed_pool")]
-    pub failed_start_pool: Option<usize>,
+    pub failed_start_pool: Retired,
     #[serde(skip_serializing, deserialize_with = "removed_tries")]
-    pub failed_start_tries: Option<usize>,
+    pub failed_start_tries: Retired,
     /// RSI starts settle this long before the episode (0 in training: "dropped above the ground").
     pub rsi_settle_seconds: f64,
     /// No longer a setting ([`crate::env::RSI_MAX_TRIES`]), read from older files as above.
     #[serde(skip_serializing, deserialize_with = "removed_rsi_tries")]
-    pub rsi_max_tries: Option<usize>,
+    pub rsi_max_tries: Retired,
     /// The key posture the zero action maps onto. The action still spans each joint's whole
     /// range (III.C: "re-scaled to the limits of each joint"), linearly on either side of this
     /// centre, so an untrained policy commands roughly this posture instead of the middle of
@@ -102,9 +102,9 @@ pub struct TaskConfig {
     /// HoST's; docs/humanoids.md run 20: 11/60 at 251 episodes). Older files hold `"range"`,
     /// III.C's map, which is the only one now; their `delta_action_scale` is ignored.
     #[serde(skip_serializing, deserialize_with = "removed_action_mode")]
-    pub action_mode: Option<String>,
+    pub action_mode: Retired,
     #[serde(skip_serializing, deserialize_with = "ignored")]
-    pub delta_action_scale: Option<f64>,
+    pub delta_action_scale: Retired,
     /// Beyond the paper: a stand-still reward (MuJoCo Playground's getup), this much times
     /// exp(-0.5 |a - a_hold|^2) on every step that passes IV.E's success test, where a_hold is
     /// the action that holds the measured posture. 0: off.
@@ -156,7 +156,7 @@ impl Default for TaskConfig {
         TaskConfig {
             policy_hz: 25.0,
             pd_hz: 500.0,
-            physics_steps_per_pd: None,
+            physics_steps_per_pd: Retired::Inert,
             episode_seconds: 10.0,
             state_filter_order: 2,
             state_filter_hz: 10.0,
@@ -170,17 +170,17 @@ impl Default for TaskConfig {
             ksi_joint_jitter: 0.0,
             ksi_edge_blend: Retired::Inert,
             failed_start_replay: 0.0,
-            failed_start_pool: None,
-            failed_start_tries: None,
+            failed_start_pool: Retired::Inert,
+            failed_start_tries: Retired::Inert,
             rsi_settle_seconds: 0.0,
-            rsi_max_tries: None,
+            rsi_max_tries: Retired::Inert,
             action_center_posture: Some("standing".into()),
             action_center_slope: Retired::Inert,
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,
             stance_bonus_ramp_end: 1.2,
-            action_mode: None,
-            delta_action_scale: None,
+            action_mode: Retired::Inert,
+            delta_action_scale: Retired::Inert,
             stand_still_reward: 0.0,
             posture_reward: 0.0,
             overspeed_penalty: 0.0,
@@ -278,26 +278,18 @@ impl TaskConfig {
             ),
             ("rsi_max_tries", self.rsi_max_tries, RSI_MAX_TRIES),
         ] {
-            if held.is_some_and(|v| v != fixed) {
+            if held == Retired::Set {
                 return Err(format!(
                     "`{name}` is no longer a setting (fixed at {fixed}); delete it from the file"
                 ));
             }
         }
-        if self.physics_steps_per_pd.is_some() {
-            return Err(
-                "`physics_steps_per_pd` was removed (the authors' 1 kHz timing lost: \
-                 docs/humanoids.md run 18); delete it from the file"
-                    .into(),
-            );
-        }
-        if self.action_mode.is_some() {
-            return Err(
-                "`action_mode` was removed (delta actions lost: docs/humanoids.md run \
-                 20); delete it from the file"
-                    .into(),
-            );
-        }
+        self.physics_steps_per_pd.check(
+            "physics_steps_per_pd",
+            "the authors' 1 kHz timing, docs/humanoids.md run 18",
+        )?;
+        self.action_mode
+            .check("action_mode", "delta actions, docs/humanoids.md run 20")?;
         for (name, v) in [
             ("stand_still_reward", self.stand_still_reward),
             ("posture_reward", self.posture_reward),
@@ -317,41 +309,33 @@ impl TaskConfig {
     }
 }
 
-/// A removed setting as an older file held it: None where it held `inert` (what every file of
-/// its time wrote, and what the code now does), so that the settings compare equal to a file
-/// without it (`--resume` checks the saved task against the run's); any other value is kept for
-/// [`TaskConfig::check`] to refuse by name.
-fn removed<'de, D: Deserializer<'de>, T: Deserialize<'de> + PartialEq>(
-    d: D,
-    inert: T,
-) -> Result<Option<T>, D::Error> {
-    Ok(Option::<T>::deserialize(d)?.filter(|v| *v != inert))
+// Removed settings whose inert value (what every file of their time wrote, and what the code now
+// does) is not 0: read as `Retired::Inert` there, so that a file holding it compares equal to one
+// without it (`--resume` checks the saved task against the run's).
+fn removed_physics_steps<'de, D: Deserializer<'de>>(d: D) -> Result<Retired, D::Error> {
+    retired_unless(d, 1usize)
 }
 
-fn removed_physics_steps<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
-    removed(d, 1)
+fn removed_action_mode<'de, D: Deserializer<'de>>(d: D) -> Result<Retired, D::Error> {
+    retired_unless(d, "range".to_string())
 }
 
-fn removed_action_mode<'de, D: Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
-    removed(d, "range".to_string())
+fn removed_pool<'de, D: Deserializer<'de>>(d: D) -> Result<Retired, D::Error> {
+    retired_unless(d, crate::env::FAILED_START_POOL)
 }
 
-fn removed_pool<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
-    removed(d, crate::env::FAILED_START_POOL)
+fn removed_tries<'de, D: Deserializer<'de>>(d: D) -> Result<Retired, D::Error> {
+    retired_unless(d, crate::env::FAILED_START_TRIES)
 }
 
-fn removed_tries<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
-    removed(d, crate::env::FAILED_START_TRIES)
-}
-
-fn removed_rsi_tries<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
-    removed(d, crate::env::RSI_MAX_TRIES)
+fn removed_rsi_tries<'de, D: Deserializer<'de>>(d: D) -> Result<Retired, D::Error> {
+    retired_unless(d, crate::env::RSI_MAX_TRIES)
 }
 
 /// A removed setting whose value never mattered alone (`delta_action_scale`): read, dropped.
-fn ignored<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+fn ignored<'de, D: Deserializer<'de>>(d: D) -> Result<Retired, D::Error> {
     serde::de::IgnoredAny::deserialize(d)?;
-    Ok(None)
+    Ok(Retired::Inert)
 }
 
 #[cfg(test)]
