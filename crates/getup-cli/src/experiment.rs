@@ -11,6 +11,7 @@ use crate::plot::{Band, band_chart};
 use crate::run_config::TrainConfig;
 use anyhow::{Context, Result, bail};
 use getup_task::InitMode;
+use getup_task::comparison::{Group, RunMeasures, comparison_markdown};
 use getup_task::curve::read_curve;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
@@ -44,7 +45,7 @@ pub struct ExperimentArgs {
     /// resuming it if it has a checkpoint: what each Slurm array task runs.
     #[arg(long, conflicts_with_all = ["summary_only", "slurm"])]
     pub run_index: Option<usize>,
-    /// Train nothing: only the summary (summary.csv, curves.png, success.csv) of the runs in
+    /// Train nothing: only the summary (summary.csv, curves.png, success.csv, comparison.md) of the runs in
     /// --out: the Slurm job that follows the array.
     #[arg(long, conflicts_with = "slurm")]
     pub summary_only: bool,
@@ -303,22 +304,74 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         args.out.join("curves.png").display(),
         args.out.join("summary.csv").display()
     );
-    if args.eval_runs > 0 {
-        success_rates(args, runs)?;
-    }
+    let rates = if args.eval_runs > 0 {
+        success_rates(args, runs)?
+    } else {
+        Vec::new()
+    };
+    compare(args, runs, &rates)
+}
+
+/// `comparison.md`: each init's measures over its seeds (mean +/- std) and Welch's p of each
+/// init against the first (`getup_task::comparison`), printed too.
+fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<()> {
+    let curves: Vec<(&Run, Vec<getup_task::curve::CurveRow>)> = runs
+        .iter()
+        .filter_map(|r| Some((r, read_curve(&r.dir.join("curve.csv")).ok()?)))
+        .filter(|(_, c)| !c.is_empty())
+        .collect();
+    let Some(common) = curves.iter().map(|(_, c)| c.len()).min() else {
+        return Ok(());
+    };
+    let groups: Vec<Group> = args
+        .inits
+        .iter()
+        .map(|init| Group {
+            init: init.to_string(),
+            runs: curves
+                .iter()
+                .filter(|(r, _)| &r.init == init)
+                .map(|(r, c)| {
+                    let rate = rates.iter().find(|x| &x.init == init && x.seed == r.seed);
+                    RunMeasures {
+                        success_rate: rate.map(|x| x.success_rate),
+                        on_all_feet_rate: rate.map(|x| x.on_all_feet_rate),
+                        ..RunMeasures::from_curve(r.seed, c, common)
+                    }
+                })
+                .collect(),
+        })
+        .filter(|g| !g.runs.is_empty())
+        .collect();
+    let table = comparison_markdown(&groups, common);
+    let path = args.out.join("comparison.md");
+    std::fs::write(
+        &path,
+        format!("# {}: initialisations compared\n\n{table}", args.robot),
+    )?;
+    println!("{table}wrote {}", path.display());
     Ok(())
+}
+
+/// One run's evaluated rates (IV.E and the stance test) over the experiment's seeded falls.
+struct SeedRates {
+    init: InitMode,
+    seed: u64,
+    success_rate: f64,
+    on_all_feet_rate: f64,
 }
 
 /// Each init's success rate over its runs' `best/` policies (else `policy/`) and the same seeded
 /// falls, per seed and in all: `success.csv`, and `success.json` with every run.
-fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
+fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<Vec<SeedRates>> {
     let setup = EvalSetup {
         init: InitMode::Rsi,
         conditions: Default::default(),
         randomize: None,
     };
-    let mut csv = String::from("init,seed,successes,runs,success_rate\n");
+    let mut csv = String::from("init,seed,successes,runs,success_rate,on_all_feet\n");
     let mut summaries = Vec::new();
+    let mut rates = Vec::new();
     for init in &args.inits {
         let trained: Vec<&Run> = runs
             .iter()
@@ -337,12 +390,24 @@ fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
                 .filter(|r| r.policy == policy)
                 .collect();
             let stood = mine.iter().filter(|r| r.success).count();
-            let rate = stood as f64 / mine.len().max(1) as f64;
-            csv += &format!("{init},{},{stood},{},{rate}\n", run.seed, mine.len());
+            let on_all_feet = mine.iter().filter(|r| r.on_all_feet).count();
+            let share = |k: usize| k as f64 / mine.len().max(1) as f64;
+            csv += &format!(
+                "{init},{},{stood},{},{},{on_all_feet}\n",
+                run.seed,
+                mine.len(),
+                share(stood)
+            );
+            rates.push(SeedRates {
+                init: init.clone(),
+                seed: run.seed,
+                success_rate: share(stood),
+                on_all_feet_rate: share(on_all_feet),
+            });
         }
         csv += &format!(
-            "{init},all,{},{},{}\n",
-            summary.successes, summary.runs, summary.success_rate
+            "{init},all,{},{},{},{}\n",
+            summary.successes, summary.runs, summary.success_rate, summary.on_all_feet
         );
         println!(
             "{init}: {}/{} random falls stood up ({} policies x {} runs, success rate {:.3})",
@@ -360,5 +425,5 @@ fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         serde_json::to_string_pretty(&summaries)?,
     )?;
     println!("wrote {}", args.out.join("success.csv").display());
-    Ok(())
+    Ok(rates)
 }

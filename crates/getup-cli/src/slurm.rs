@@ -4,7 +4,7 @@
 //!   from its checkpoint when it has one, so a requeued or preempted task continues where it was
 //!   (`--requeue`; Slurm's SIGTERM makes `getup train` write its checkpoint first);
 //! - `summary.sbatch`, `getup experiment ... --summary-only` (summary.csv, curves.png,
-//!   success.csv), to run after every task of the array succeeded (`--dependency=afterok`);
+//!   success.csv, comparison.md), to run after every task of the array succeeded (`--dependency=afterok`);
 //! - `submit.sh`, which submits the two so; `--submit` runs it.
 //!
 //! A task that fails or reaches its time limit (told to stop 5 minutes before it, so its

@@ -298,6 +298,17 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
     let runs: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("success.json")).unwrap()).unwrap();
     assert_eq!(runs[0]["results"].as_array().unwrap().len(), 2);
+    // The comparison table: both inits with their one seed, the measures from the curves and
+    // the evaluation (no p-value from one seed each).
+    let table = std::fs::read_to_string(dir.join("comparison.md")).unwrap();
+    assert!(
+        table.contains("| measure | ksi (1 seeds) | rsi (1 seeds) | p, rsi vs ksi |"),
+        "{table}"
+    );
+    for measure in ["mean test return", "IV.E success rate", "on all feet"] {
+        assert!(table.contains(&format!("| {measure}")), "{table}");
+    }
+    assert!(table.contains("| - |"), "{table}");
     // Run again: nothing left to train.
     let again = getup(&args);
     let text = String::from_utf8_lossy(&again.stdout);

@@ -110,7 +110,7 @@ fn a_slurm_array_trains_the_matrix_as_here_and_a_requeued_task_resumes() {
         ),
         "timed out for the Slurm jobs"
     );
-    for file in ["summary.csv", "success.csv"] {
+    for file in ["summary.csv", "success.csv", "comparison.md"] {
         let here = std::fs::read_to_string(local.join(file)).unwrap();
         let there = std::fs::read_to_string(cluster.join(file))
             .unwrap_or_else(|_| panic!("{file} missing: the summary job failed?"));

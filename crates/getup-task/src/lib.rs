@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod assist;
 pub mod check;
+pub mod comparison;
 pub mod config;
 pub mod curve;
 pub mod env;
