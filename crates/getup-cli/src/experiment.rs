@@ -171,9 +171,25 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     if let Some(i) = args.run_index {
         return run_one(&exe, &runs, i, &base, args);
     }
+    // The runs train in process groups of their own, so a Ctrl-C reaches this process only: it
+    // passes the signal on to each run once (a second one would end a run before its checkpoint)
+    // and starts no more.
+    crate::signals::stop_on_signals();
     let mut running: Vec<(usize, Child)> = Vec::new();
     let mut next = 0;
+    let mut stopping = false;
     loop {
+        if !stopping && crate::signals::STOP.load(std::sync::atomic::Ordering::SeqCst) {
+            stopping = true;
+            let signal = crate::signals::STOP_SIGNAL.load(std::sync::atomic::Ordering::SeqCst);
+            for (_, child) in &running {
+                // SAFETY: a signal to a child process of ours that has not been reaped yet.
+                unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+            }
+            println!(
+                "stopping: each running run writes its checkpoint; rerun the command to resume"
+            );
+        }
         // Reap finished children.
         let mut k = 0;
         while k < running.len() {
@@ -186,6 +202,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
                     Run::name(&runs[i].init, runs[i].seed),
                     if status.success() {
                         "finished"
+                    } else if stopping {
+                        "stopped, its checkpoint written"
                     } else {
                         "stopped with an error, see train.log"
                     },
@@ -195,7 +213,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
                 k += 1;
             }
         }
-        while running.len() < args.jobs.max(1) && next < runs.len() {
+        while !stopping && running.len() < args.jobs.max(1) && next < runs.len() {
             let i = next;
             next += 1;
             let run = &runs[i];
@@ -211,7 +229,12 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
             let mut cmd = train_command(&exe, run, &base, args)?;
             let log = std::fs::File::create(run.dir.join("train.log"))?;
             cmd.stdout(log.try_clone()?).stderr(log);
+            std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
             running.push((i, cmd.spawn().context("starting getup train")?));
+        }
+        if stopping && running.is_empty() {
+            let signal = crate::signals::STOP_SIGNAL.load(std::sync::atomic::Ordering::SeqCst);
+            return Err(crate::signals::Stopped { signal }.into());
         }
         if running.is_empty() && next >= runs.len() {
             break;

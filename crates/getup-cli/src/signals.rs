@@ -1,5 +1,6 @@
 //! SIGINT and SIGTERM during `getup train`: the first asks the run to stop after the episode in
-//! progress (its checkpoint written), a second ends the process at once.
+//! progress (its checkpoint written), a second ends the process at once. `getup experiment`
+//! passes the first on to its runs and starts no more.
 
 /// Set by the first SIGINT or SIGTERM: training stops after the episode in progress and writes
 /// its checkpoint (nothing is lost); a second signal ends the process at once.

@@ -266,6 +266,69 @@ fn sigterm_stops_training_with_status_143_after_writing_the_checkpoint() {
     std::fs::remove_file(&cfg).ok();
 }
 
+#[test]
+fn ctrl_c_stops_an_experiment_after_its_runs_write_their_checkpoints_and_starts_no_more() {
+    let (dir, cfg) = scratch_run("exp-int", &tiny_config(100, 50, 100));
+    let (d, c) = (dir.to_str().unwrap(), cfg.to_str().unwrap());
+    let args = [
+        "experiment",
+        "--robot",
+        "a1",
+        "--inits",
+        "ksi",
+        "rsi",
+        "--seeds",
+        "0",
+        "--episodes",
+        "500",
+        "--jobs",
+        "1",
+        "--eval-runs",
+        "0",
+        "--config",
+        c,
+        "--out",
+        d,
+    ];
+    let child = getup_command(&args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let first = dir.join("ksi-seed0");
+    assert!(wait_for(
+        || curve_rows(&first).len() >= 2,
+        Duration::from_secs(60)
+    ));
+    // Only the experiment gets the signal (its runs are in process groups of their own, so a
+    // terminal's Ctrl-C reaches them through it, once).
+    signal(&child, libc::SIGINT);
+    let out = child.wait_with_output().unwrap();
+    let (text, err) = (String::from_utf8_lossy(&out.stdout), stderr(&out));
+    assert_eq!(out.status.code(), Some(130), "{text}{err}");
+    assert!(text.contains("stopping"), "{text}");
+    assert!(
+        text.contains("ksi-seed0: stopped, its checkpoint written"),
+        "{text}"
+    );
+    let trainer: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(first.join("checkpoint/trainer.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        trainer["extra"]["episode"].as_u64().unwrap() as usize,
+        curve_rows(&first).len(),
+        "the run stopped at its checkpoint"
+    );
+    assert!(!first.join("running.lock").exists());
+    assert!(
+        !dir.join("rsi-seed0").exists(),
+        "a run started after the stop: {text}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(&cfg).ok();
+}
+
 /// Every file under `dir` with its bytes, sorted by path.
 fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut files = Vec::new();
