@@ -127,8 +127,10 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             target_at_zero: env.action_to_target(i, 0.0),
             target_at_plus_one: env.action_to_target(i, 1.0),
             center_slope: None,
+            drive: (j.drive == getup_sim::Drive::Voltage).then(|| "voltage".to_string()),
         })
         .collect::<Vec<_>>();
+    let any_voltage = joints.iter().any(|j| j.drive.is_some());
     let l = env.layout();
     let n = joints.len();
     let sites = robot.extremity_sites.len();
@@ -251,7 +253,14 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
                  directions"
             }
         }
-        .into(),
+        .to_string()
+            + if task.motor_model != getup_sim::MotorModel::Clip && any_voltage {
+                "; joints with drive = voltage: clip(tau, +/-torque_limit) - torque_limit / \
+                 velocity_limit x qdot (the PWM duty's torque less the back-EMF), within \
+                 +/-torque_limit"
+            } else {
+                ""
+            },
         kinematics: kin,
         notes: vec![
             "the policy step: the observation after the last PD period's state filter update \

@@ -67,6 +67,11 @@ pub struct Joint {
     /// rad per action unit at 0 when the map is cubic on each side; absent: linear on each side.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center_slope: Option<f64>,
+    /// "voltage" for a servo trained as voltage-driven: the PD law's torque / torque_limit is
+    /// its PWM duty and the back-EMF damps the joint (getup-sim's `motor::Drive`); absent: a
+    /// torque-controlled actuator.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -13,7 +13,7 @@ pub mod terrain;
 pub mod world;
 
 pub use error::{Result, SimError};
-pub use motor::{MotorLimits, MotorModel};
+pub use motor::{Drive, MotorLimits, MotorModel};
 pub use mujoco_rs;
 pub use robot::{Robot, find_robot, list_robots, robots_dir};
 pub use spec::RobotSpec;

@@ -118,6 +118,15 @@ pub struct JointSpec {
     /// Target-angle range the action (-1, 1) maps onto; the model's joint range if absent.
     #[serde(default)]
     pub action_range: Option<[f64; 2]>,
+    /// How the actuator's driver reaches its torque-speed line: "current" (default; a
+    /// torque-controlled actuator) or "voltage" (a servo whose PWM follows the position error:
+    /// its back-EMF damps the joint at every speed; see `motor::Drive`).
+    #[serde(default, skip_serializing_if = "is_current")]
+    pub drive: crate::motor::Drive,
+}
+
+fn is_current(d: &crate::motor::Drive) -> bool {
+    *d == crate::motor::Drive::Current
 }
 
 impl JointSpec {
@@ -127,6 +136,7 @@ impl JointSpec {
             torque: self.torque_limit,
             full_torque_speed: self.full_torque_speed,
             no_load_speed: self.velocity_limit,
+            drive: self.drive,
         }
     }
 }
@@ -392,6 +402,16 @@ impl RobotSpec {
                 return err(
                     f("velocity_limit"),
                     format!("must be > 0, got {}", j.velocity_limit),
+                );
+            }
+            if j.drive == crate::motor::Drive::Voltage && j.full_torque_speed != 0.0 {
+                return err(
+                    f("full_torque_speed"),
+                    format!(
+                        "must be 0 for drive = \"voltage\" (a servo's line falls from the stall \
+                         torque at rest), got {}",
+                        j.full_torque_speed
+                    ),
                 );
             }
             if !(j.full_torque_speed >= 0.0 && j.full_torque_speed < j.velocity_limit) {

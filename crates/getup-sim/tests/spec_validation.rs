@@ -182,6 +182,22 @@ fn a_full_torque_speed_at_or_past_the_no_load_speed_is_refused() {
 }
 
 #[test]
+fn a_voltage_drive_with_a_full_torque_speed_is_refused() {
+    let (_, field, msg) = field_error(load_modified(
+        |s| {
+            s.replacen(
+                "torque_limit = 33.5\nvelocity_limit = 21.0",
+                "torque_limit = 33.5\nvelocity_limit = 21.0\nfull_torque_speed = 5.0\ndrive = \"voltage\"",
+                1,
+            )
+        },
+        |m| m,
+    ));
+    assert_eq!(field, "joints[0].full_torque_speed (FR_hip_joint)");
+    assert!(msg.contains("voltage"), "{msg}");
+}
+
+#[test]
 fn a_standing_posture_that_is_not_a_posture_is_named_with_the_choices() {
     let (_, field, msg) = field_error(load_modified(
         |s| {

@@ -96,6 +96,61 @@ fn the_motor_gives_less_torque_the_faster_the_joint_turns() {
     );
 }
 
+/// Sigmaban's knee (a Dynamixel MX-106, `drive = "voltage"`): the torque it delivers is the PD
+/// law's, clipped to the stall torque, less the back-EMF (stall / no-load speed) x speed, and a
+/// huge target cannot drive it past its no-load speed.
+#[test]
+fn a_voltage_driven_servo_is_damped_by_its_back_emf_at_every_speed() {
+    let r = Arc::new(
+        Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/sigmaban")).unwrap(),
+    );
+    let knee = r
+        .spec
+        .joints
+        .iter()
+        .position(|j| j.name == "right_knee")
+        .unwrap();
+    let js = &r.spec.joints[knee];
+    assert_eq!(js.drive, getup_sim::Drive::Voltage);
+    let mut w = World::new(r.clone(), 0.002);
+    let q0 = standing(&r);
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q0);
+    let mut t = q0.clone();
+    t[knee] += 0.05;
+    let (mut q, mut v) = (vec![0.0; r.dof()], vec![0.0; r.dof()]);
+    let mut checked = 0;
+    for _ in 0..40 {
+        w.joint_positions(&mut q);
+        w.joint_velocities(&mut v);
+        w.pd_step(&t);
+        let pd = js.kp * (t[knee] - q[knee]) - js.kd * v[knee];
+        let expected = pd.clamp(-js.torque_limit, js.torque_limit)
+            - js.torque_limit / js.velocity_limit * v[knee];
+        assert!((w.joint_torques()[knee] - expected).abs() < 1e-9);
+        checked += usize::from(v[knee].abs() > 0.05);
+    }
+    assert!(checked > 10, "the knee moved while checked");
+    // Driven from one end of its range toward far past the other.
+    let mut q = q0.clone();
+    q[knee] = r.joints[knee].range[0];
+    w.set_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &q);
+    let mut t = q.clone();
+    t[knee] = r.joints[knee].range[1] + 100.0;
+    let mut peak = 0.0f64;
+    // 0.3 s: the knee swings through 1.3 rad (later the shank meets the other leg, an impact
+    // no motor limits).
+    for _ in 0..150 {
+        assert_eq!(w.pd_step(&t), StepHealth::Ok);
+        w.joint_velocities(&mut v);
+        peak = peak.max(v[knee].abs());
+    }
+    assert!(
+        peak <= js.velocity_limit * 1.01 && peak > 0.8 * js.velocity_limit,
+        "peak {peak} rad/s, no-load {}",
+        js.velocity_limit
+    );
+}
+
 #[test]
 fn pd_torques_follow_the_law_and_are_clipped() {
     let r = a1();
@@ -267,7 +322,15 @@ fn height_after_a_push(robot: Arc<Robot>, force: f64, reflex: bool) -> f64 {
 
 #[test]
 fn the_balance_reflex_keeps_a_pushed_humanoid_standing() {
-    let r = sigmaban();
+    // With torque-controlled joints, as the reflex was made for: with Sigmaban's voltage-driven
+    // servos the back-EMF damping decides these pushes, with or without it (30 N: both stand,
+    // 40 N: both fall).
+    let mut r =
+        Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/sigmaban")).unwrap();
+    for j in &mut r.spec.joints {
+        j.drive = getup_sim::Drive::Current;
+    }
+    let r = Arc::new(r);
     assert!(!r.balance_joints.is_empty(), "Sigmaban's spec has a reflex");
     let success = r.spec.base.success_height;
     // Forward and backward pushes that topple it without the reflex (it takes 20 N and -10 N).
