@@ -113,8 +113,14 @@ pub struct RunPeaks {
     pub power: Vec<f64>,
     /// The recorded step (from 0) at which each joint's |velocity| peaked.
     pub velocity_step: Vec<usize>,
+    /// Whether the joint was at an end of its range (within [`RANGE_END_MARGIN`]) at its
+    /// velocity peak: a joint driven into its stop bounces off it faster than any motor turns it.
+    pub velocity_at_range_end: Vec<bool>,
     steps: usize,
 }
+
+/// How near a range end (rad) a joint counts as at its stop.
+pub const RANGE_END_MARGIN: f64 = 0.05;
 
 impl RunPeaks {
     pub fn new(joints: usize) -> RunPeaks {
@@ -123,17 +129,19 @@ impl RunPeaks {
             velocity: vec![0.0; joints],
             power: vec![0.0; joints],
             velocity_step: vec![0; joints],
+            velocity_at_range_end: vec![false; joints],
             steps: 0,
         }
     }
 
-    /// Folds in one physics step.
-    pub fn record(&mut self, torque: &[f64], velocity: &[f64]) {
+    /// Folds in one physics step; `at_range_end[k]`: joint k is at an end of its range.
+    pub fn record(&mut self, torque: &[f64], velocity: &[f64], at_range_end: &[bool]) {
         for k in 0..self.torque.len() {
             self.torque[k] = self.torque[k].max(torque[k].abs());
             if velocity[k].abs() > self.velocity[k] {
                 self.velocity[k] = velocity[k].abs();
                 self.velocity_step[k] = self.steps;
+                self.velocity_at_range_end[k] = at_range_end[k];
             }
             self.power[k] = self.power[k].max((torque[k] * velocity[k]).abs());
         }
@@ -150,6 +158,8 @@ pub struct VelocityPeakPhases {
     pub self_righting: usize,
     pub standing_up: usize,
     pub stabilisation: usize,
+    /// Of those peaks, the ones that came with the joint at an end of its range.
+    pub at_range_end: usize,
 }
 
 /// Per joint kind (pooled as in [`feasibility`]), the phase of each run's velocity peak; `dt` is
@@ -168,12 +178,14 @@ pub fn velocity_peak_phases(
                 self_righting: 0,
                 standing_up: 0,
                 stabilisation: 0,
+                at_range_end: 0,
             };
             for (run, p) in runs.iter().zip(phases) {
                 let fastest = (0..names.len())
                     .filter(|&j| joint_kind(&names[j]) == kind)
                     .max_by(|&a, &b| run.velocity[a].total_cmp(&run.velocity[b]));
                 let Some(j) = fastest else { continue };
+                row.at_range_end += usize::from(run.velocity_at_range_end[j]);
                 let t = (run.velocity_step[j] + 1) as f64 * dt;
                 match (p.righting_end, p.standing_end) {
                     (Some(_), Some(up)) if t >= up => row.stabilisation += 1,
@@ -189,13 +201,15 @@ pub fn velocity_peak_phases(
 /// The markdown table of [`velocity_peak_phases`].
 pub fn velocity_peak_phases_markdown(rows: &[VelocityPeakPhases]) -> String {
     let mut s = String::from(
-        "In which phase each joint kind's velocity peaked (runs):\n\n\
-         | joint | self-righting | standing up | stabilisation |\n|---|---|---|---|\n",
+        "In which phase each joint kind's velocity peaked (runs), and how many of those peaks \
+         came at an end of the joint's range (within 0.05 rad: the joint hit its stop):\n\n\
+         | joint | self-righting | standing up | stabilisation | at a range end |\n\
+         |---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} |\n",
-            r.joint, r.self_righting, r.standing_up, r.stabilisation
+            "| {} | {} | {} | {} | {} |\n",
+            r.joint, r.self_righting, r.standing_up, r.stabilisation, r.at_range_end
         );
     }
     s
@@ -388,10 +402,10 @@ mod tests {
             .collect();
         let mut a = RunPeaks::new(3);
         // Run a: hip peaks 3 N m (FL), knee torque 2 at velocity 4 -> power 8.
-        a.record(&[1.0, -3.0, 2.0], &[0.5, 1.0, 4.0]);
-        a.record(&[0.5, 0.5, -1.0], &[-2.0, 0.0, -1.0]);
+        a.record(&[1.0, -3.0, 2.0], &[0.5, 1.0, 4.0], &[false; 3]);
+        a.record(&[0.5, 0.5, -1.0], &[-2.0, 0.0, -1.0], &[false; 3]);
         let mut b = RunPeaks::new(3);
-        b.record(&[5.0, 0.0, 1.0], &[1.0, 0.0, 2.0]);
+        b.record(&[5.0, 0.0, 1.0], &[1.0, 0.0, 2.0], &[false; 3]);
         let rows = feasibility(&names, &[10.0, 10.0, 20.0], &[8.0, 8.0, 6.0], &[a, b]);
         assert_eq!(rows.len(), 2);
         let hip = &rows[0];
@@ -435,15 +449,18 @@ mod tests {
         for k in 0..8 {
             let hip = if k == 2 { 9.0 } else { 1.0 };
             let knee = if k == 5 { 7.0 } else { 0.5 };
-            a.record(&[0.0; 3], &[0.5, -hip, knee]);
+            // The FL hip is at its stop at its peak, the knee at a later slower step only.
+            let stop = [false, k == 2, k == 6];
+            a.record(&[0.0; 3], &[0.5, -hip, knee], &stop);
         }
         assert_eq!(a.velocity_step, vec![0, 2, 5]);
+        assert_eq!(a.velocity_at_range_end, vec![false, true, false]);
         // Run b: the FR hip peaks last (t = 0.8 s), after the base is up at 0.7 s; the knee
         // first (0.1 s, before righting at 0.2).
         let mut b = RunPeaks::new(3);
         for k in 0..8 {
             let v = 1.0 + k as f64;
-            b.record(&[0.0; 3], &[v, 0.0, 0.1]);
+            b.record(&[0.0; 3], &[v, 0.0, 0.1], &[false; 3]);
         }
         let phases = [
             Phases {
@@ -462,10 +479,12 @@ mod tests {
                 joint: "hip".into(),
                 self_righting: 1,
                 standing_up: 0,
-                stabilisation: 1
+                stabilisation: 1,
+                at_range_end: 1,
             }
         );
         assert_eq!((rows[1].self_righting, rows[1].standing_up), (1, 1));
+        assert_eq!(rows[1].at_range_end, 0);
         // A run that never rights: every peak is a self-righting one.
         let never = Phases {
             righting_end: None,
@@ -474,6 +493,6 @@ mod tests {
         let rows = velocity_peak_phases(&names, &[b], &[never], 0.1);
         assert_eq!(rows[0].self_righting, 1);
         let md = velocity_peak_phases_markdown(&rows);
-        assert!(md.contains("| hip | 1 | 0 | 0 |"), "{md}");
+        assert!(md.contains("| hip | 1 | 0 | 0 | 0 |"), "{md}");
     }
 }

@@ -145,6 +145,10 @@ pub struct FallRecovery {
     /// The joint velocities of the last physics step, read when the peaks or the penalty need
     /// them.
     joint_speeds: Vec<f64>,
+    /// The joint angles of the last physics step and which are at a range end, while the
+    /// peaks are recorded.
+    joint_angles: Vec<f64>,
+    at_range_end: Vec<bool>,
     /// The policy's previous targets (the policy-step latency).
     previous_commanded: Vec<f64>,
     /// Starts failed from, kept for replay (`TaskConfig::failed_start_replay`), oldest first.
@@ -262,6 +266,8 @@ impl FallRecovery {
             motor_peaks: None,
             speed_ratios: vec![0.0; n],
             joint_speeds: vec![0.0; n],
+            joint_angles: vec![0.0; n],
+            at_range_end: vec![false; n],
             previous_commanded: vec![0.0; n],
             push: None,
             failed_starts: VecDeque::new(),
@@ -476,7 +482,21 @@ impl FallRecovery {
                 self.record_speed_ratios();
             }
             if let Some(peaks) = &mut self.motor_peaks {
-                peaks.record(self.world.joint_torques(), &self.joint_speeds);
+                self.world.joint_positions(&mut self.joint_angles);
+                for ((end, q), j) in self
+                    .at_range_end
+                    .iter_mut()
+                    .zip(&self.joint_angles)
+                    .zip(&self.world.robot.joints)
+                {
+                    *end = (q - j.range[0]).abs() < crate::analysis::RANGE_END_MARGIN
+                        || (j.range[1] - q).abs() < crate::analysis::RANGE_END_MARGIN;
+                }
+                peaks.record(
+                    self.world.joint_torques(),
+                    &self.joint_speeds,
+                    &self.at_range_end,
+                );
             }
             self.observe_raw();
             self.state_filter.apply(&self.raw, &mut self.filtered);
