@@ -172,24 +172,29 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         return run_one(&exe, &runs, i, &base, args);
     }
     // The runs train in process groups of their own, so a Ctrl-C reaches this process only: it
-    // passes the signal on to each run once (a second one would end a run before its checkpoint)
-    // and starts no more.
-    crate::signals::stop_on_signals();
+    // passes each signal on to each run once (the first lets a run write its checkpoint, a
+    // second ends it at once) and starts no more runs.
+    crate::signals::count_signals();
     let mut running: Vec<(usize, Child)> = Vec::new();
     let mut next = 0;
-    let mut stopping = false;
+    let mut passed_on = 0;
     loop {
-        if !stopping && crate::signals::STOP.load(std::sync::atomic::Ordering::SeqCst) {
-            stopping = true;
+        let signals = crate::signals::SIGNALS.load(std::sync::atomic::Ordering::SeqCst);
+        if signals > passed_on {
             let signal = crate::signals::STOP_SIGNAL.load(std::sync::atomic::Ordering::SeqCst);
             for (_, child) in &running {
                 // SAFETY: a signal to a child process of ours that has not been reaped yet.
                 unsafe { libc::kill(child.id() as libc::pid_t, signal) };
             }
-            println!(
-                "stopping: each running run writes its checkpoint; rerun the command to resume"
-            );
+            if passed_on == 0 {
+                println!(
+                    "stopping: each running run writes its checkpoint; rerun the command to \
+                     resume (a second Ctrl-C ends them at once)"
+                );
+            }
+            passed_on = signals;
         }
+        let stopping = passed_on > 0;
         // Reap finished children.
         let mut k = 0;
         while k < running.len() {
@@ -202,7 +207,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
                     Run::name(&runs[i].init, runs[i].seed),
                     if status.success() {
                         "finished"
-                    } else if stopping {
+                    } else if stopping && matches!(status.code(), Some(130 | 143)) {
                         "stopped, its checkpoint written"
                     } else {
                         "stopped with an error, see train.log"
@@ -241,6 +246,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         }
         std::thread::sleep(std::time::Duration::from_millis(200));
     }
+    // Nothing left to pass a signal on to: a Ctrl-C during the summary ends it.
+    crate::signals::default_signals();
     summarise(args, &runs)
 }
 
@@ -366,7 +373,19 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         })
         .filter(|g| !g.runs.is_empty())
         .collect();
-    let table = comparison_markdown(&groups, common);
+    let mut table = comparison_markdown(&groups, common);
+    let unfinished: Vec<String> = curves
+        .iter()
+        .filter(|(_, c)| c.len() < args.episodes)
+        .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
+        .collect();
+    if !unfinished.is_empty() {
+        table += &format!(
+            "\nUnfinished runs, of {} episodes: {}.\n",
+            args.episodes,
+            unfinished.join(", ")
+        );
+    }
     let path = args.out.join("comparison.md");
     std::fs::write(
         &path,

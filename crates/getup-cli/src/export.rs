@@ -127,7 +127,9 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             target_at_zero: env.action_to_target(i, 0.0),
             target_at_plus_one: env.action_to_target(i, 1.0),
             center_slope: None,
-            drive: (j.drive == getup_sim::Drive::Voltage).then(|| "voltage".to_string()),
+            drive: (j.drive == getup_sim::Drive::Voltage
+                && task.motor_model != getup_sim::MotorModel::Clip)
+                .then(|| "voltage".to_string()),
         })
         .collect::<Vec<_>>();
     let any_voltage = joints.iter().any(|j| j.drive.is_some());

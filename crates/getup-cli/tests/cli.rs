@@ -302,7 +302,7 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
     // the evaluation (no p-value from one seed each).
     let table = std::fs::read_to_string(dir.join("comparison.md")).unwrap();
     assert!(
-        table.contains("| measure | ksi (1 seeds) | rsi (1 seeds) | p, rsi vs ksi |"),
+        table.contains("| measure | ksi (1 seed) | rsi (1 seed) | p, rsi vs ksi |"),
         "{table}"
     );
     for measure in ["mean test return", "IV.E success rate", "on all feet"] {

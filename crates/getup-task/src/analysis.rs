@@ -113,7 +113,7 @@ pub struct RunPeaks {
     pub power: Vec<f64>,
     /// The recorded step (from 0) at which each joint's |velocity| peaked.
     pub velocity_step: Vec<usize>,
-    /// Whether the joint was at an end of its range (within [`RANGE_END_MARGIN`]) at its
+    /// Whether the joint was at an end of its range (within [`RANGE_END_MARGIN`] or past it) at its
     /// velocity peak: a joint driven into its stop bounces off it faster than any motor turns it.
     pub velocity_at_range_end: Vec<bool>,
     steps: usize,
@@ -200,9 +200,10 @@ pub fn velocity_peak_phases(
 
 /// The markdown table of [`velocity_peak_phases`].
 pub fn velocity_peak_phases_markdown(rows: &[VelocityPeakPhases]) -> String {
-    let mut s = String::from(
+    let mut s = format!(
         "In which phase each joint kind's velocity peaked (runs), and how many of those peaks \
-         came at an end of the joint's range (within 0.05 rad: the joint hit its stop):\n\n\
+         came at an end of the joint's range (within {RANGE_END_MARGIN} rad or past it: the \
+         joint hit its stop):\n\n\
          | joint | self-righting | standing up | stabilisation | at a range end |\n\
          |---|---|---|---|---|\n",
     );

@@ -41,7 +41,8 @@ impl RunMeasures {
     }
 
     /// Episodes to the first test success, a run that never stood counted at its length + 1
-    /// (a lower bound: it makes the slower initialisation look faster than it is, never slower).
+    /// (a lower bound: it biases its initialisation's mean toward faster, and Welch's p is then
+    /// only approximate; the table says when it happened).
     fn episodes_to_first_success(&self) -> f64 {
         self.first_test_success.unwrap_or(self.episodes + 1) as f64
     }
@@ -144,7 +145,8 @@ pub fn comparison_markdown(groups: &[Group], common_episodes: usize) -> String {
     let mut header = String::from("| measure |");
     let mut rule = String::from("| --- |");
     for (k, g) in groups.iter().enumerate() {
-        header += &format!(" {} ({} seeds) |", g.init, g.runs.len());
+        let n = g.runs.len();
+        header += &format!(" {} ({n} seed{}) |", g.init, if n == 1 { "" } else { "s" });
         rule += " --- |";
         if k > 0 {
             header += &format!(" p, {} vs {} |", g.init, groups[0].init);
@@ -162,8 +164,17 @@ pub fn comparison_markdown(groups: &[Group], common_episodes: usize) -> String {
         }
         let mut row = format!("| {name} |");
         for (k, v) in values.iter().enumerate() {
+            // One value has no spread; fewer values than seeds (a run not evaluated) are counted.
+            let of = if v.len() < groups[k].runs.len() {
+                format!(" ({} of {})", v.len(), groups[k].runs.len())
+            } else {
+                String::new()
+            };
             row += &match spread(v) {
-                Some(s) => format!(" {:.d$} +/- {:.d$} |", s.mean, s.std, d = decimals),
+                Some(s) if s.n > 1 => {
+                    format!(" {:.d$} +/- {:.d$}{of} |", s.mean, s.std, d = decimals)
+                }
+                Some(s) => format!(" {:.d$}{of} |", s.mean, d = decimals),
                 None => " - |".to_string(),
             };
             if k > 0 {
@@ -291,5 +302,11 @@ mod tests {
         );
         assert!(md.contains("1 of rsi's 3 seeds"));
         assert!(!md.contains("on all feet"), "no stance rates given: {md}");
+        // A run without an evaluation is counted out of its seeds; one value has no spread.
+        let mut partial = groups;
+        partial[1].runs[2].success_rate = None;
+        partial[1].runs[1].success_rate = None;
+        let md = comparison_markdown(&partial, 50);
+        assert!(md.contains("| 20.0 (1 of 3) | - |"), "{md}");
     }
 }

@@ -489,8 +489,9 @@ impl FallRecovery {
                     .zip(&self.joint_angles)
                     .zip(&self.world.robot.joints)
                 {
-                    *end = (q - j.range[0]).abs() < crate::analysis::RANGE_END_MARGIN
-                        || (j.range[1] - q).abs() < crate::analysis::RANGE_END_MARGIN;
+                    // One-sided: MuJoCo's soft limits let an impact carry a joint past its stop.
+                    *end = *q < j.range[0] + crate::analysis::RANGE_END_MARGIN
+                        || *q > j.range[1] - crate::analysis::RANGE_END_MARGIN;
                 }
                 peaks.record(
                     self.world.joint_torques(),
