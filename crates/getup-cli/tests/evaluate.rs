@@ -219,7 +219,9 @@ fn committed_policies_still_stand_from_seeded_falls() {
     for (policy, runs, at_least) in [
         ("results/a1-replay-bonus/policy", 6, 5),
         ("results/b1/policy", 4, 3),
-        // The first humanoid that stands (60/60 over eval's 60 falls).
+        // The first humanoid that stands (60/60 over eval's 60 falls), and Sigmaban with its
+        // voltage-driven servos (59/60).
+        ("results/sigmaban/assist-policy", 6, 5),
         ("results/sigmaban/policy", 6, 5),
         // A robot nobody bundled (docs/robots.md's worked example), from its policy's own copy.
         ("results/go1/policy", 4, 3),
