@@ -132,6 +132,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
                 .then(|| "voltage".to_string()),
         })
         .collect::<Vec<_>>();
+    // Marked only where the motor model uses the drive (not under `Clip`).
     let any_voltage = joints.iter().any(|j| j.drive.is_some());
     let l = env.layout();
     let n = joints.len();
@@ -256,7 +257,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             }
         }
         .to_string()
-            + if task.motor_model != getup_sim::MotorModel::Clip && any_voltage {
+            + if any_voltage {
                 "; joints with drive = voltage: clip(tau, +/-torque_limit) - torque_limit / \
                  velocity_limit x qdot (the PWM duty's torque less the back-EMF), within \
                  +/-torque_limit"
