@@ -12,6 +12,9 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
+/// What `step` returns to Python: Gymnasium's (observation, reward, terminated, truncated, info).
+type StepTuple<'py> = (Vec<f32>, f32, bool, bool, Bound<'py, PyDict>);
+
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
@@ -112,11 +115,7 @@ impl Env {
     }
 
     /// (observation, reward, terminated, truncated, info)
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: Vec<f32>,
-    ) -> PyResult<(Vec<f32>, f32, bool, bool, Bound<'py, PyDict>)> {
+    fn step<'py>(&mut self, py: Python<'py>, action: Vec<f32>) -> PyResult<StepTuple<'py>> {
         check_action(&action, self.env.act_dim())?;
         let s = self.env.step(&action, &mut self.obs);
         let i = info(py, &self.env, &s)?;

@@ -115,6 +115,13 @@ pub struct TaskConfig {
     /// the legs are pulled toward the standing posture while the robot rises, where the feet
     /// are placed (MuJoCo Playground's getup pays its posture term on upright steps). 0: off.
     pub posture_reward: f64,
+    /// Beyond the paper: this much on every step in which the stance test's conditions hold
+    /// (`StanceInputs::holds`: IV.E's success, every foot down, every joint within
+    /// `STANCE_JOINT_TOLERANCE`, the base nearly still), on top of the shaped bonus. The shaped
+    /// bonus falls smoothly across the tolerance, so a policy standing just inside it loses
+    /// little by drifting out (Spotmicro's bonus was 0.23 per step on all feet or not,
+    /// docs/stance.md); this pays the test itself. 0: off.
+    pub stance_reward: f64,
     /// Beyond the paper: a penalty for joint speeds near and past the motors' velocity limits,
     /// this much times the sum over joints of ((peak |qdot| / velocity_limit - 0.8) / 0.2)^2 for
     /// the speeds above 80 % of the limit, the peak taken over the step's physics steps (1 per
@@ -183,6 +190,7 @@ impl Default for TaskConfig {
             delta_action_scale: Retired::Inert,
             stand_still_reward: 0.0,
             posture_reward: 0.0,
+            stance_reward: 0.0,
             overspeed_penalty: 0.0,
             success_hold_seconds: 0.0,
             balance_reflex: true,
@@ -293,6 +301,7 @@ impl TaskConfig {
         for (name, v) in [
             ("stand_still_reward", self.stand_still_reward),
             ("posture_reward", self.posture_reward),
+            ("stance_reward", self.stance_reward),
             ("overspeed_penalty", self.overspeed_penalty),
             ("success_hold_seconds", self.success_hold_seconds),
         ] {

@@ -1,6 +1,6 @@
 //! The task options beyond the paper that the humanoid and stance runs measure
 //! (docs/humanoids.md, docs/stance.md): the stand-still reward, the success-hold termination,
-//! the posture reward, the stance ramp, the overspeed penalty, and the settings that were removed.
+//! the posture reward, the stance reward, the stance ramp, the overspeed penalty, and the settings that were removed.
 
 mod common;
 use common::a1;
@@ -122,6 +122,40 @@ fn the_posture_reward_is_paid_upright_by_closeness_and_not_lying() {
     let bent_paid = term(&e);
     assert!(bent_paid < at_posture * 0.95, "{bent_paid} vs {at_posture}");
     // Lying on its back: not upright, nothing.
+    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
+    lying.reset(0, &mut obs);
+    let hold = lying.hold_action();
+    lying.step(&hold, &mut obs);
+    assert_eq!(term(&lying), 0.0);
+}
+
+#[test]
+fn the_stance_reward_is_paid_while_the_stance_holds_and_not_with_a_joint_out() {
+    let cfg = TaskConfig {
+        stance_reward: 0.3,
+        ..TaskConfig::default()
+    };
+    let term = |e: &FallRecovery| reward_term(e, "stance");
+    let (mut e, mut obs) = standing(cfg.clone());
+    // The standing targets held (the measured posture held would sag).
+    let still = e.hold_action();
+    for _ in 0..10 {
+        e.step(&still, &mut obs);
+    }
+    assert_eq!(term(&e), 0.3);
+    // One calf's target at its range end: the joint leaves the 0.35 rad tolerance within a few
+    // steps while the robot still stands by IV.E's test, and the term stops.
+    let mut calf_out = still.clone();
+    calf_out[2] = 1.0;
+    let mut paid_out = Vec::new();
+    let mut success = Vec::new();
+    for _ in 0..15 {
+        success.push(e.step(&calf_out, &mut obs).success);
+        paid_out.push(term(&e));
+    }
+    assert!(success.iter().all(|&s| s), "{success:?}");
+    assert_eq!(*paid_out.last().unwrap(), 0.0, "{paid_out:?}");
+    // Lying on its back: nothing.
     let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
     lying.reset(0, &mut obs);
     let hold = lying.hold_action();
