@@ -222,7 +222,7 @@ fn committed_policies_still_stand_from_seeded_falls() {
         // The first humanoid that stands (60/60 over eval's 60 falls), and Sigmaban with its
         // voltage-driven servos (59/60).
         ("results/sigmaban/assist-policy", 6, 5),
-        ("results/sigmaban/policy", 6, 5),
+        ("results/sigmaban/voltage-policy", 6, 5),
         // A robot nobody bundled (docs/robots.md's worked example), from its policy's own copy.
         ("results/go1/policy", 4, 3),
         // Valkyrie, 60/60 over eval's 60 falls.
@@ -245,6 +245,8 @@ fn committed_stance_policies_still_stand_on_all_feet() {
         ("results/spotmicro/stance-policy", 6, 5),
         ("results/jueying_pro/policy", 4, 3),
         ("results/b1/policy", 4, 3),
+        // The first humanoid on the stance test (60/60 over eval's 60 falls).
+        ("results/sigmaban/policy", 6, 5),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
         assert!(
