@@ -350,7 +350,22 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         .filter_map(|r| Some((r, read_curve(&r.dir.join("curve.csv")).ok()?)))
         .filter(|(_, c)| !c.is_empty())
         .collect();
-    let Some(common) = curves.iter().map(|(_, c)| c.len()).min() else {
+    // An unfinished run is left out of the measures while any run has finished: its episodes
+    // would cut every run's common window (and its first stand) short. Named under the table.
+    let (finished, unfinished): (Vec<_>, Vec<_>) = curves
+        .into_iter()
+        .partition(|(_, c)| c.len() >= args.episodes);
+    let left_out = if finished.is_empty() {
+        Vec::new()
+    } else {
+        unfinished.iter().collect()
+    };
+    let measured = if finished.is_empty() {
+        &unfinished
+    } else {
+        &finished
+    };
+    let Some(common) = measured.iter().map(|(_, c)| c.len()).min() else {
         return Ok(());
     };
     let groups: Vec<Group> = args
@@ -358,7 +373,7 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         .iter()
         .map(|init| Group {
             init: init.to_string(),
-            runs: curves
+            runs: measured
                 .iter()
                 .filter(|(r, _)| &r.init == init)
                 .map(|(r, c)| {
@@ -374,16 +389,23 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         .filter(|g| !g.runs.is_empty())
         .collect();
     let mut table = comparison_markdown(&groups, common);
-    let unfinished: Vec<String> = curves
-        .iter()
-        .filter(|(_, c)| c.len() < args.episodes)
-        .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
-        .collect();
-    if !unfinished.is_empty() {
+    let named = |runs: &[&(&Run, Vec<getup_task::curve::CurveRow>)]| -> String {
+        runs.iter()
+            .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if !left_out.is_empty() {
         table += &format!(
-            "\nUnfinished runs, of {} episodes: {}.\n",
+            "\nUnfinished runs, of {} episodes, left out of the table: {}.\n",
             args.episodes,
-            unfinished.join(", ")
+            named(&left_out)
+        );
+    } else if !unfinished.is_empty() {
+        table += &format!(
+            "\nNo run has finished its {} episodes; the table is over all of them: {}.\n",
+            args.episodes,
+            named(&unfinished.iter().collect::<Vec<_>>())
         );
     }
     let path = args.out.join("comparison.md");

@@ -314,6 +314,47 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
     let text = String::from_utf8_lossy(&again.stdout);
     assert!(again.status.success());
     assert_eq!(text.matches("done already").count(), 2, "{text}");
+    // A summary while runs are unfinished (asked for 2 episodes): with none finished the table is
+    // over all of them; once ksi's run has its 2 episodes (its curve's row written twice here)
+    // rsi's unfinished run is left out of the table and named under it.
+    let mut summary_args: Vec<&str> = args.to_vec();
+    let at = summary_args.iter().position(|a| *a == "1").unwrap();
+    summary_args[at] = "2";
+    let at = summary_args
+        .iter()
+        .position(|a| *a == "--eval-runs")
+        .unwrap();
+    summary_args[at + 1] = "0";
+    summary_args.push("--summary-only");
+    let summary = |args: &[&str]| {
+        let out = getup(args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(dir.join("comparison.md")).unwrap()
+    };
+    let table = summary(&summary_args);
+    assert!(
+        table.contains("No run has finished its 2 episodes"),
+        "{table}"
+    );
+    assert!(table.contains("| ksi (1 seed) | rsi (1 seed) |"), "{table}");
+    let curve_path = dir.join("ksi-seed0/curve.csv");
+    let curve = std::fs::read_to_string(&curve_path).unwrap();
+    let row = curve.lines().nth(1).unwrap();
+    let second = row.replacen("1,", "2,", 1);
+    std::fs::write(&curve_path, format!("{curve}{second}\n")).unwrap();
+    let table = summary(&summary_args);
+    assert!(
+        table.contains("left out of the table: rsi-seed0 (1 episodes)"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| ksi (1 seed) |") && !table.contains("rsi (1 seed)"),
+        "{table}"
+    );
 }
 
 #[test]
