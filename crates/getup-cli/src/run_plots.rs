@@ -41,6 +41,20 @@ pub fn plot_curve(path: &Path, robot: &str, rows: &[CurveRow]) -> Result<()> {
             color: RGBColor(40, 160, 60),
         });
     }
+    let stage: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| {
+            r.stance_stage
+                .map(|s| (r.episode as f64, if s { 100.0 } else { 0.0 }))
+        })
+        .collect();
+    if !stage.is_empty() {
+        series.push(Series {
+            name: "stance stage (100: on; training rewards)",
+            points: stage,
+            color: RGBColor(150, 60, 170),
+        });
+    }
     line_chart(
         path,
         &format!("{robot}: sum of rewards per episode"),

@@ -221,6 +221,7 @@ pub fn train(
         rows,
         stop_when,
         assist: None,
+        in_stance_stage: false,
         bar,
         bar_visible,
         seconds_left: 0.0,

@@ -31,6 +31,8 @@ pub struct FallRecoveryRun<'a> {
     pub stop_when: StopWhen,
     /// The assist's level for the episode in progress (None: no assist).
     pub assist: Option<f64>,
+    /// Whether the training environments are in the stance stage (`[task.stance_stage]`).
+    pub in_stance_stage: bool,
     pub bar: ProgressBar,
     /// The bar draws only on a terminal: a run's log (nohup, CI) gets a line per episode.
     pub bar_visible: bool,
@@ -48,6 +50,25 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
             for e in learner.envs_mut().envs_mut() {
                 e.set_assist_level(level);
             }
+        }
+        // The validation's environments keep the first stage's rewards: the curve's test
+        // return stays comparable across the switch.
+        if !self.in_stance_stage && self.cfg.task.stance_stage.begun(&self.rows) {
+            self.in_stance_stage = true;
+            for e in learner.envs_mut().envs_mut() {
+                e.enter_stance_stage();
+            }
+            let since = self
+                .rows
+                .iter()
+                .find(|r| r.stance_stage == Some(true))
+                .map_or(self.rows.len() + 1, |r| r.episode);
+            self.say(&format!(
+                "the stance stage from episode {since}: success_bonus {}, success_bonus_test {:?}, stance_reward {}",
+                self.cfg.task.stance_stage.success_bonus,
+                self.cfg.task.stance_stage.success_bonus_test,
+                self.cfg.task.stance_stage.stance_reward
+            ));
         }
     }
 
@@ -183,6 +204,12 @@ impl FallRecoveryRun<'_> {
             falls_on_all_feet: None,
             unstable_episodes: Some(stats.unstable),
             assist: self.assist,
+            stance_stage: self
+                .cfg
+                .task
+                .stance_stage
+                .is_on()
+                .then_some(self.in_stance_stage),
             kept_failed_starts: (self.cfg.task.failed_start_replay > 0.0).then(|| {
                 let envs = learner.envs().envs();
                 envs.iter().map(FallRecovery::failed_starts_kept).sum()

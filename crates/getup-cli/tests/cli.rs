@@ -675,6 +675,62 @@ fn a_resumed_run_goes_on_with_changed_task_settings_and_keeps_the_earlier_ones()
     }
 }
 
+#[test]
+fn the_stance_stage_begins_by_the_curve_and_a_resume_keeps_it() {
+    let stage = "\n[task.stance_stage]\nat_validation = 0.5\nwindow = 1\n";
+    let (dir, cfg) = scratch_run("stage", &(tiny_a1_config(1) + stage));
+    let d = dir.to_str().unwrap();
+    getup_ok(&[
+        "train",
+        "--out",
+        d,
+        "--config",
+        cfg.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ]);
+    let curve_path = dir.join("curve.csv");
+    let column = |name: &str| -> Vec<String> {
+        let text = std::fs::read_to_string(&curve_path).unwrap();
+        let mut lines = text.lines();
+        let at = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|h| h == name)
+            .unwrap();
+        lines
+            .map(|l| l.split(',').nth(at).unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(column("stance_stage"), ["false"]);
+    // The untrained policy stood up from none of the validation falls: written as all of them,
+    // the one-episode window meets the criterion, and the next episode trains in the stage.
+    let text = std::fs::read_to_string(&curve_path).unwrap();
+    let header = text.lines().next().unwrap();
+    let at = header
+        .split(',')
+        .position(|h| h == "validation_success")
+        .unwrap();
+    let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    let mut edited = row.clone();
+    edited[at] = "1.0";
+    std::fs::write(&curve_path, format!("{header}\n{}\n", edited.join(","))).unwrap();
+    let resumed = getup(&["train", "--out", d, "--resume", "--episodes", "2"]);
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{err}");
+    assert!(err.contains("the stance stage from episode 2"), "{err}");
+    assert_eq!(column("stance_stage"), ["false", "true"]);
+    assert!(column("reward/stance").len() == 2);
+    // A resume stays in it, whatever the validation says since.
+    let again = getup(&["train", "--out", d, "--resume", "--episodes", "3"]);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(err.contains("the stance stage from episode 2"), "{err}");
+    assert_eq!(column("stance_stage"), ["false", "true", "true"]);
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(&cfg).ok();
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for entry in std::fs::read_dir(from).unwrap() {

@@ -3,6 +3,7 @@
 
 use crate::assist::Assist;
 use crate::randomize::Randomize;
+use crate::stage::StanceStage;
 use getup_env::{Retired, retired_unless};
 use getup_sim::MotorModel;
 use serde::{Deserialize, Deserializer, Serialize};
@@ -147,6 +148,9 @@ pub struct TaskConfig {
     /// Beyond the paper: a training aid, an upward force on the upright base lowered to zero by
     /// a schedule (`[task.assist]`, `crate::assist`; off by default). Only training feels it.
     pub assist: Assist,
+    /// Beyond the paper: the stance stage (`[task.stance_stage]`, `crate::stage`; off by
+    /// default): stance rewards that begin once the run stands up reliably by IV.E's test.
+    pub stance_stage: StanceStage,
 }
 
 /// How the success bonus is earned (`TaskConfig::success_bonus_test`; `crate::stance`).
@@ -197,6 +201,7 @@ impl Default for TaskConfig {
             motor_model: MotorModel::TorqueSpeed,
             randomize: Randomize::default(),
             assist: Assist::default(),
+            stance_stage: StanceStage::default(),
         }
     }
 }
@@ -311,6 +316,7 @@ impl TaskConfig {
         }
         self.randomize.check()?;
         self.assist.check()?;
+        self.stance_stage.check()?;
         if self.episode_seconds <= 0.0 {
             return Err("episode_seconds must be > 0".into());
         }

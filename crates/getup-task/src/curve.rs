@@ -46,6 +46,10 @@ pub struct CurveRow {
     /// weight (`[task.assist]`; empty when it is off and in older curves).
     #[serde(default)]
     pub assist: Option<f64>,
+    /// Whether the episode trained in the stance stage (`[task.stance_stage]`; empty when it is
+    /// off and in older curves).
+    #[serde(default)]
+    pub stance_stage: Option<bool>,
     pub alpha: f64,
     pub critic_loss: f64,
     pub entropy: f64,
@@ -188,6 +192,7 @@ mod tests {
             falls_on_all_feet: None,
             unstable_episodes: None,
             assist: None,
+            stance_stage: None,
             kept_failed_starts: None,
             alpha: 0.0,
             critic_loss: 0.0,

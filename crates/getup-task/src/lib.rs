@@ -12,6 +12,7 @@ pub mod init;
 pub mod protocol;
 pub mod randomize;
 pub mod reward;
+pub mod stage;
 pub mod stance;
 pub mod validation;
 

@@ -164,6 +164,35 @@ fn the_stance_reward_is_paid_while_the_stance_holds_and_not_with_a_joint_out() {
 }
 
 #[test]
+fn the_stance_stage_brings_its_rewards_when_entered() {
+    let cfg = TaskConfig {
+        success_bonus: 1.0,
+        stance_stage: getup_task::stage::StanceStage {
+            at_validation: 0.9,
+            ..Default::default()
+        },
+        ..TaskConfig::default()
+    };
+    let (mut e, mut obs) = standing(cfg);
+    let hold = e.hold_action();
+    for _ in 0..10 {
+        e.step(&hold, &mut obs);
+    }
+    let has_stance_term = |e: &FallRecovery| e.last_reward().terms.iter().any(|t| t.0 == "stance");
+    assert!(!has_stance_term(&e));
+    let bonus_before = reward_term(&e, "success_bonus");
+    e.enter_stance_stage();
+    e.step(&hold, &mut obs);
+    assert_eq!(reward_term(&e, "stance"), 1.0);
+    // The bonus doubled (the stance shape barely moves in one step of standing still).
+    let bonus_after = reward_term(&e, "success_bonus");
+    assert!(
+        (bonus_after / bonus_before - 2.0).abs() < 0.05,
+        "{bonus_before} -> {bonus_after}"
+    );
+}
+
+#[test]
 fn the_stance_bonus_ramp_end_sets_how_far_off_a_joint_is_still_paid() {
     // The same steps (standing, then every target bent away) under two ramps: the narrow one
     // pays the bent stance less; an end inside the stance tolerance is refused by name.

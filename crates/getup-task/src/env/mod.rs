@@ -331,6 +331,12 @@ impl FallRecovery {
         self.assist_level = level;
     }
 
+    /// From now on, the stance stage's reward settings (`[task.stance_stage]`; training only).
+    pub fn enter_stance_stage(&mut self) {
+        let stage = self.cfg.stance_stage.clone();
+        stage.apply(&mut self.cfg);
+    }
+
     pub fn assist_level(&self) -> f64 {
         self.assist_level
     }
