@@ -42,6 +42,8 @@ impl StanceStage {
         self.at_validation > 0.0
     }
 
+    // `!(x > y)` on purpose: it rejects NaN too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn check(&self) -> Result<(), String> {
         if !(0.0..=1.0).contains(&self.at_validation) {
             return Err(format!(
