@@ -607,15 +607,7 @@ fn a_resumed_run_goes_on_with_changed_task_settings_and_keeps_the_earlier_ones()
         args.extend_from_slice(extra);
         getup(&args)
     };
-    getup_ok(&[
-        "train",
-        "--out",
-        d,
-        "--config",
-        cfg.to_str().unwrap(),
-        "--episodes",
-        "1",
-    ]);
+    train_one_episode(d, &cfg);
     let changes = dir.with_extension("changes.toml");
     let write_changes = |text: &str| std::fs::write(&changes, text).unwrap();
     let c = changes.to_str().unwrap();
@@ -680,15 +672,7 @@ fn the_stance_stage_begins_by_the_curve_and_a_resume_keeps_it() {
     let stage = "\n[task.stance_stage]\nat_validation = 0.5\nwindow = 1\n";
     let (dir, cfg) = scratch_run("stage", &(tiny_a1_config(1) + stage));
     let d = dir.to_str().unwrap();
-    getup_ok(&[
-        "train",
-        "--out",
-        d,
-        "--config",
-        cfg.to_str().unwrap(),
-        "--episodes",
-        "1",
-    ]);
+    train_one_episode(d, &cfg);
     let curve_path = dir.join("curve.csv");
     let column = |name: &str| -> Vec<String> {
         let text = std::fs::read_to_string(&curve_path).unwrap();
@@ -729,6 +713,19 @@ fn the_stance_stage_begins_by_the_curve_and_a_resume_keeps_it() {
     assert_eq!(column("stance_stage"), ["false", "true", "true"]);
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
+}
+
+/// A first episode of the run in `out` with the settings of `cfg`.
+fn train_one_episode(out: &str, cfg: &Path) {
+    getup_ok(&[
+        "train",
+        "--out",
+        out,
+        "--config",
+        cfg.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ]);
 }
 
 fn copy_dir(from: &Path, to: &Path) {

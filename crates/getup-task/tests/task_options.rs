@@ -36,12 +36,8 @@ fn the_stand_still_reward_is_paid_while_standing_and_falls_with_the_action() {
     // exp(-0.5 (0.36 + 0.36)) = 0.70 of the weight, give or take the posture's drift.
     let paid_moved = term(&e);
     assert!(paid_moved > 0.3 && paid_moved < 0.4, "{paid_moved}");
-    // Lying down, nothing.
-    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
-    lying.reset(0, &mut obs);
-    let hold = lying.hold_action();
-    assert!(!lying.step(&hold, &mut obs).success);
-    assert_eq!(term(&lying), 0.0);
+    // Lying down (not standing by IV.E), nothing.
+    assert_eq!(paid_lying_on_its_back(cfg, "stand_still"), 0.0);
 }
 
 #[test]
@@ -122,11 +118,7 @@ fn the_posture_reward_is_paid_upright_by_closeness_and_not_lying() {
     let bent_paid = term(&e);
     assert!(bent_paid < at_posture * 0.95, "{bent_paid} vs {at_posture}");
     // Lying on its back: not upright, nothing.
-    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
-    lying.reset(0, &mut obs);
-    let hold = lying.hold_action();
-    lying.step(&hold, &mut obs);
-    assert_eq!(term(&lying), 0.0);
+    assert_eq!(paid_lying_on_its_back(cfg, "posture"), 0.0);
 }
 
 #[test]
@@ -156,11 +148,7 @@ fn the_stance_reward_is_paid_while_the_stance_holds_and_not_with_a_joint_out() {
     assert!(success.iter().all(|&s| s), "{success:?}");
     assert_eq!(*paid_out.last().unwrap(), 0.0, "{paid_out:?}");
     // Lying on its back: nothing.
-    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
-    lying.reset(0, &mut obs);
-    let hold = lying.hold_action();
-    lying.step(&hold, &mut obs);
-    assert_eq!(term(&lying), 0.0);
+    assert_eq!(paid_lying_on_its_back(cfg, "stance"), 0.0);
 }
 
 #[test]
@@ -264,6 +252,16 @@ fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
 }
 
 /// The named term of the last step's reward.
+/// The reward term `name` paid on a step of A1 lying on its back, holding its posture.
+fn paid_lying_on_its_back(cfg: TaskConfig, name: &str) -> f64 {
+    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
+    let mut obs = vec![0.0f32; lying.obs_dim()];
+    lying.reset(0, &mut obs);
+    let hold = lying.hold_action();
+    lying.step(&hold, &mut obs);
+    reward_term(&lying, name)
+}
+
 fn reward_term(e: &FallRecovery, name: &str) -> f64 {
     e.last_reward()
         .terms
