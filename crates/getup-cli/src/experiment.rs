@@ -355,11 +355,6 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
     let (finished, unfinished): (Vec<_>, Vec<_>) = curves
         .into_iter()
         .partition(|(_, c)| c.len() >= args.episodes);
-    let left_out = if finished.is_empty() {
-        Vec::new()
-    } else {
-        unfinished.iter().collect()
-    };
     let measured = if finished.is_empty() {
         &unfinished
     } else {
@@ -389,24 +384,19 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         .filter(|g| !g.runs.is_empty())
         .collect();
     let mut table = comparison_markdown(&groups, common);
-    let named = |runs: &[&(&Run, Vec<getup_task::curve::CurveRow>)]| -> String {
-        runs.iter()
-            .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    if !left_out.is_empty() {
-        table += &format!(
-            "\nUnfinished runs, of {} episodes, left out of the table: {}.\n",
-            args.episodes,
-            named(&left_out)
-        );
-    } else if !unfinished.is_empty() {
-        table += &format!(
-            "\nNo run has finished its {} episodes; the table is over all of them: {}.\n",
-            args.episodes,
-            named(&unfinished.iter().collect::<Vec<_>>())
-        );
+    let named: Vec<String> = unfinished
+        .iter()
+        .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
+        .collect();
+    if !named.is_empty() {
+        let (n, named) = (args.episodes, named.join(", "));
+        table += &if finished.is_empty() {
+            format!(
+                "\nNo run has finished its {n} episodes; the table is over all of them: {named}.\n"
+            )
+        } else {
+            format!("\nUnfinished runs, of {n} episodes, left out of the table: {named}.\n")
+        };
     }
     let path = args.out.join("comparison.md");
     std::fs::write(

@@ -189,7 +189,7 @@ impl Default for TaskConfig {
             action_center_slope: Retired::Inert,
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,
-            stance_bonus_ramp_end: 1.2,
+            stance_bonus_ramp_end: crate::stance::STANCE_BONUS_RAMP_END,
             action_mode: Retired::Inert,
             delta_action_scale: Retired::Inert,
             stand_still_reward: 0.0,

@@ -32,7 +32,7 @@ impl Default for StanceStage {
             success_bonus: 2.0,
             success_bonus_test: SuccessTest::Stance,
             stance_reward: 1.0,
-            stance_bonus_ramp_end: 1.2,
+            stance_bonus_ramp_end: crate::stance::STANCE_BONUS_RAMP_END,
         }
     }
 }

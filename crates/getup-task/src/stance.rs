@@ -11,6 +11,9 @@
 pub const STANCE_SECONDS: f64 = 2.0;
 /// Largest joint offset from the standing posture (rad): 20 degrees.
 pub const STANCE_JOINT_TOLERANCE: f64 = 0.35;
+/// Where the stance bonus's worst-joint ramp reaches 0 unless a config says otherwise (rad;
+/// `TaskConfig::stance_bonus_ramp_end`).
+pub const STANCE_BONUS_RAMP_END: f64 = 1.2;
 /// Largest base speed (m/s) and turn rate (rad/s) of a robot standing still.
 pub const STANCE_MAX_SPEED: f64 = 0.2;
 pub const STANCE_MAX_TURN_RATE: f64 = 0.5;
