@@ -335,7 +335,18 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         args.out.join("summary.csv").display()
     );
     let rates = if args.eval_runs > 0 {
-        success_rates(args, runs)?
+        // As in comparison.md: while any run has finished, an unfinished run's `best/` is not
+        // yet its result.
+        let finished: Vec<&Run> = runs
+            .iter()
+            .filter(|r| r.episodes_done() >= args.episodes)
+            .collect();
+        let evaluated = if finished.is_empty() {
+            runs.iter().collect()
+        } else {
+            finished
+        };
+        success_rates(args, &evaluated)?
     } else {
         Vec::new()
     };
@@ -417,7 +428,7 @@ struct SeedRates {
 
 /// Each init's success rate over its runs' `best/` policies (else `policy/`) and the same seeded
 /// falls, per seed and in all: `success.csv`, and `success.json` with every run.
-fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<Vec<SeedRates>> {
+fn success_rates(args: &ExperimentArgs, runs: &[&Run]) -> Result<Vec<SeedRates>> {
     let setup = EvalSetup {
         init: InitMode::Rsi,
         conditions: Default::default(),
@@ -429,6 +440,7 @@ fn success_rates(args: &ExperimentArgs, runs: &[Run]) -> Result<Vec<SeedRates>> 
     for init in &args.inits {
         let trained: Vec<&Run> = runs
             .iter()
+            .copied()
             .filter(|r| &r.init == init && policy_dir(&r.dir).join("policy.json").is_file())
             .collect();
         if trained.is_empty() {

@@ -3,7 +3,8 @@
 
 use anyhow::{Context, Result, bail};
 use getup_deploy::description::{
-    Component, Description, Extremity, FORMAT, Filter, Hinge, Joint, Kinematics, Link, Network,
+    Balance, BalanceJoint, Component, Description, Extremity, FORMAT, Filter, Hinge, Joint,
+    Kinematics, Link, Network,
 };
 use getup_deploy::{ActorNetwork, Dense};
 use getup_rl::Policy;
@@ -35,12 +36,10 @@ pub fn actor_network(policy: &Policy) -> ActorNetwork {
     }
 }
 
-/// The robot's kinematic tree from its base to every extremity site, read from the model.
+/// The robot's kinematic tree: every body below its base, with masses, read from the model.
 pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
     let m = &robot.model;
     let name = |kind, id: usize| m.id_to_name(kind, id).unwrap_or("").to_string();
-    // Bodies on the way from each site up to the base; MuJoCo numbers parents before children.
-    let mut needed = std::collections::BTreeSet::new();
     for &site in &robot.extremity_sites {
         let mut b = m.site_bodyid()[site] as usize;
         while b != robot.base_body {
@@ -50,8 +49,15 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
                     name(MjtObjBase::mjOBJ_SITE, site)
                 );
             }
-            needed.insert(b);
             b = m.body_parentid()[b] as usize;
+        }
+    }
+    // The base's subtree; MuJoCo numbers parents before children.
+    let mut needed = std::collections::BTreeSet::new();
+    for b in robot.base_body + 1..m.body_parentid().len() {
+        let parent = m.body_parentid()[b] as usize;
+        if parent == robot.base_body || needed.contains(&parent) {
+            needed.insert(b);
         }
     }
     let order: Vec<usize> = needed.into_iter().collect();
@@ -86,6 +92,8 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
             position: m.body_pos()[b],
             orientation: m.body_quat()[b],
             joints,
+            mass: m.body_mass()[b],
+            center_of_mass: m.body_ipos()[b],
         });
     }
     let extremities = robot
@@ -97,18 +105,57 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
             position: m.site_pos()[s],
         })
         .collect();
-    Ok(Kinematics { links, extremities })
+    Ok(Kinematics {
+        links,
+        extremities,
+        base_mass: m.body_mass()[robot.base_body],
+        base_center_of_mass: m.body_ipos()[robot.base_body],
+    })
+}
+
+/// The robot spec's `[balance]` reflex for `policy.yaml` (None: the spec has none).
+fn balance(robot: &Robot, kin: &Kinematics) -> Result<Option<Balance>> {
+    let Some(spec) = &robot.spec.balance else {
+        return Ok(None);
+    };
+    let m = &robot.model;
+    let feet = robot
+        .feet
+        .iter()
+        .map(|&b| {
+            let name = m.id_to_name(MjtObjBase::mjOBJ_BODY, b).unwrap_or("");
+            kin.links
+                .iter()
+                .position(|l| l.name == name)
+                .with_context(|| format!("foot `{name}` is not a link below the base"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let joints = robot
+        .balance_joints
+        .iter()
+        .map(|(i, g)| BalanceJoint {
+            joint: *i,
+            forward: g.forward,
+            forward_rate: g.forward_rate,
+            left: g.left,
+            left_rate: g.left_rate,
+        })
+        .collect();
+    Ok(Some(Balance {
+        max_correction: spec.max_correction,
+        feet,
+        joints,
+        meaning: "acts on the PD period after the reading it is computed from (as trained), \
+                  while that reading has the feet alone on the ground \
+                  (Sensors::feet_alone_on_ground): the centre of mass from the links' masses, \
+                  its velocity from the base's and the joints' (kinematics), relative to the \
+                  feet links' mean origin"
+            .into(),
+    }))
 }
 
 /// `policy.yaml` for a policy trained on `task` for `robot`.
 pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<Description> {
-    if task.balance_reflex && !robot.balance_joints.is_empty() {
-        bail!(
-            "robot `{}` has a balance reflex, which runs inside getup's PD loop and is not \
-             exported yet: only policies trained without it can be exported",
-            robot.name()
-        );
-    }
     let env = FallRecovery::new(robot.clone(), task.clone(), getup_task::InitMode::Rsi)
         .map_err(anyhow::Error::msg)?;
     let joints = robot
@@ -139,6 +186,11 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
     let sites = robot.extremity_sites.len();
     let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
     let kin = kinematics(robot)?;
+    let balance = if task.balance_reflex {
+        balance(robot, &kin)?
+    } else {
+        None
+    };
     let site_names: Vec<String> = kin.extremities.iter().map(|e| e.name.clone()).collect();
     let component =
         |name: &str, start, size, frame: &str, units: &str, meaning: String| Component {
@@ -265,6 +317,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
                 ""
             },
         kinematics: kin,
+        balance,
         notes: vec![
             "the policy step: the observation after the last PD period's state filter update \
              goes to the network; its targets hold for the next pd_hz / policy_hz PD periods"

@@ -355,6 +355,18 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
         table.contains("| ksi (1 seed) |") && !table.contains("rsi (1 seed)"),
         "{table}"
     );
+    // With the evaluation on, success.csv has the finished run only, as the table has.
+    let at = summary_args
+        .iter()
+        .position(|a| *a == "--eval-runs")
+        .unwrap();
+    summary_args[at + 1] = "2";
+    summary(&summary_args);
+    let success = std::fs::read_to_string(dir.join("success.csv")).unwrap();
+    assert!(
+        success.contains("\nksi,0,") && !success.contains("\nrsi,"),
+        "{success}"
+    );
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! The doors out: `getup export` writes an ONNX graph and a description that reproduce getup's
 //! own policy; getup-deploy's `Controller`, reading only sensors, stands the robot up as getup
-//! does; its forward kinematics is MuJoCo's.
+//! does (the A1; Sigmaban with its balance reflex, which the controller runs); its forward
+//! kinematics and centre of mass are MuJoCo's.
 
 mod common;
 use common::getup_ok;
@@ -12,39 +13,64 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-const POLICY: &str = "results/a1-motor/policy";
+/// A committed policy and its robot.
+struct Subject {
+    policy: &'static str,
+    robot: &'static str,
+}
+
+const A1: Subject = Subject {
+    policy: "results/a1-motor/policy",
+    robot: "robots/a1",
+};
+
+/// A humanoid over the balance reflex.
+const SIGMABAN: Subject = Subject {
+    policy: "results/sigmaban/policy",
+    robot: "robots/sigmaban",
+};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// `getup export` of the committed A1 policy into a scratch folder.
-fn exported(name: &str) -> PathBuf {
+/// `getup export` of a committed policy into a scratch folder.
+fn exported(subject: &Subject, name: &str) -> PathBuf {
     let out = std::env::temp_dir().join(format!("getup-deploy-{name}-{}", std::process::id()));
     std::fs::remove_dir_all(&out).ok();
-    getup_ok(&["export", "--policy", POLICY, "--out", out.to_str().unwrap()]);
+    getup_ok(&[
+        "export",
+        "--policy",
+        subject.policy,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     out
 }
 
-fn a1() -> Arc<Robot> {
-    Arc::new(Robot::load(&repo().join("robots/a1")).unwrap())
+fn robot(subject: &Subject) -> Arc<Robot> {
+    Arc::new(Robot::load(&repo().join(subject.robot)).unwrap())
 }
 
 /// The policy's own task, with random falls settled first (as `getup eval` starts them).
-fn policy_task() -> TaskConfig {
-    let meta = getup_rl::checkpoint::read_meta(&repo().join(POLICY)).unwrap();
+fn policy_task(subject: &Subject) -> TaskConfig {
+    let meta = getup_rl::checkpoint::read_meta(&repo().join(subject.policy)).unwrap();
     let trained = getup_task::protocol::TrainedTask::from_header(&meta.task).unwrap();
     getup_task::protocol::eval_task(&trained.task, &getup_task::InitMode::Rsi)
 }
 
-fn load_policy() -> Policy {
-    Policy::load(&repo().join(POLICY), None).unwrap()
+fn load_policy(subject: &Subject) -> Policy {
+    Policy::load(&repo().join(subject.policy), None).unwrap()
+}
+
+fn env_of(subject: &Subject) -> FallRecovery {
+    FallRecovery::new(robot(subject), policy_task(subject), InitMode::Rsi).unwrap()
 }
 
 /// Observations of a real rollout: getup's policy from seeded random falls.
 fn recorded_observations(falls: u64, steps: usize) -> Vec<Vec<f32>> {
-    let mut policy = load_policy();
-    let mut env = FallRecovery::new(a1(), policy_task(), InitMode::Rsi).unwrap();
+    let mut policy = load_policy(&A1);
+    let mut env = env_of(&A1);
     let mut obs = vec![0.0f32; env.obs_dim()];
     let mut recorded = Vec::new();
     for seed in 0..falls {
@@ -60,13 +86,14 @@ fn recorded_observations(falls: u64, steps: usize) -> Vec<Vec<f32>> {
 
 #[test]
 fn the_onnx_graph_gives_getups_actions_in_tract_and_onnxruntime() {
-    let out = exported("onnx");
+    let out = exported(&A1, "onnx");
     let desc = Description::load(&out.join("policy.yaml")).unwrap();
     assert_eq!(desc.robot, "a1");
+    assert!(desc.balance.is_none(), "the A1 has no balance reflex");
     assert_eq!(desc.joints.len(), 12);
     assert_eq!(desc.observation_size(), 45);
     let onnx = OnnxPolicy::load(&out.join(&desc.network.file)).unwrap();
-    let mut policy = load_policy();
+    let mut policy = load_policy(&A1);
     let observations = recorded_observations(3, 60);
     let mut worst: f32 = 0.0;
     for o in &observations {
@@ -135,6 +162,7 @@ struct Reading {
     orientation: [f64; 4],
     gyro: [f64; 3],
     velocity: [f64; 3],
+    feet_alone: bool,
 }
 
 impl Reading {
@@ -151,6 +179,7 @@ impl Reading {
             orientation: [qpos[b], qpos[b + 1], qpos[b + 2], qpos[b + 3]],
             gyro: w.base_angular_velocity_body(),
             velocity: w.base_linear_velocity_world(),
+            feet_alone: w.feet_alone_on_ground(),
         }
     }
 
@@ -161,16 +190,17 @@ impl Reading {
             base_linear_velocity: self.velocity,
             joint_positions: &self.q,
             joint_velocities: &self.dq,
+            feet_alone_on_ground: self.feet_alone,
         }
     }
 }
 
 #[test]
 fn forward_kinematics_matches_mujocos_sites_in_rollouts() {
-    let out = exported("fk");
+    let out = exported(&A1, "fk");
     let desc = Description::load(&out.join("policy.yaml")).unwrap();
-    let mut policy = load_policy();
-    let mut env = FallRecovery::new(a1(), policy_task(), InitMode::Rsi).unwrap();
+    let mut policy = load_policy(&A1);
+    let mut env = env_of(&A1);
     let mut obs = vec![0.0f32; env.obs_dim()];
     let mut fk = vec![0.0; 3 * desc.kinematics.extremities.len()];
     let mut worst: f64 = 0.0;
@@ -205,15 +235,91 @@ fn forward_kinematics_matches_mujocos_sites_in_rollouts() {
     assert!(worst < 1e-6, "forward kinematics off MuJoCo by {worst} m");
 }
 
+/// The exported reflex is the spec's, and the controller's input to it (the centre of mass
+/// over the feet and its velocity, from sensor readings) is MuJoCo's, while Sigmaban's policy
+/// stands up from seeded falls.
+#[test]
+fn the_balance_reflexs_input_from_sensors_matches_mujoco_on_sigmaban() {
+    let out = exported(&SIGMABAN, "balance");
+    let desc = Description::load(&out.join("policy.yaml")).unwrap();
+    let balance = desc
+        .balance
+        .as_ref()
+        .expect("Sigmaban's policy has a balance reflex");
+    let spec = robot(&SIGMABAN).spec.balance.clone().unwrap();
+    assert_eq!(balance.max_correction, spec.max_correction);
+    assert_eq!(balance.joints.len(), spec.joints.len());
+    for (j, s) in balance.joints.iter().zip(&spec.joints) {
+        assert_eq!(desc.joints[j.joint].name, s.name);
+        assert_eq!([j.forward, j.forward_rate], [s.forward, s.forward_rate]);
+        assert_eq!([j.left, j.left_rate], [s.left, s.left_rate]);
+    }
+    let mass = robot(&SIGMABAN).spec.reference_mass;
+    assert!(
+        (desc.kinematics.mass() - mass).abs() < 0.05 * mass,
+        "the exported links weigh {} kg",
+        desc.kinematics.mass()
+    );
+    let mut c = Controller::load(&out).unwrap();
+    let mut policy = load_policy(&SIGMABAN);
+    let mut env = env_of(&SIGMABAN);
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    let (mut compared, mut worst) = (0, [0.0f64; 2]);
+    for seed in 0..3 {
+        env.reset(seed, &mut obs);
+        let hold = env.pd_targets().to_vec();
+        c.reset(&Reading::of(env.world()).sensors(), Some(&hold));
+        for _ in 0..env.config().episode_steps() / 2 {
+            let a = policy.act(&obs);
+            env.step(&a, &mut obs);
+            // MuJoCo's kinematics and contacts of this state (see the test above).
+            env.world_mut().data_mut().forward();
+            let w = env.world_mut();
+            let reading = Reading::of(w);
+            c.step(&reading.sensors());
+            let theirs = w.com_over_feet();
+            assert_eq!(
+                c.balance_input().is_some(),
+                theirs.is_some(),
+                "the reflex acts in one and not the other"
+            );
+            if let (Some(ours), Some((offset, velocity))) = (c.balance_input(), theirs) {
+                compared += 1;
+                for k in 0..2 {
+                    worst[0] = worst[0].max((ours.offset[k] - offset[k]).abs());
+                    worst[1] = worst[1].max((ours.velocity[k] - velocity[k]).abs());
+                }
+            }
+        }
+    }
+    eprintln!(
+        "balance input at {compared} standing steps: largest difference from MuJoCo {:e} m, \
+         {:e} m/s",
+        worst[0], worst[1]
+    );
+    assert!(compared > 100, "stood at only {compared} policy steps");
+    assert!(
+        worst[0] < 1e-6,
+        "centre of mass off MuJoCo by {} m",
+        worst[0]
+    );
+    assert!(
+        worst[1] < 1e-5,
+        "its velocity off MuJoCo by {} m/s",
+        worst[1]
+    );
+}
+
 /// One seeded fall, ended standing or not: getup's own path (`FallRecovery::step`) or the
-/// robot's (MuJoCo driven by `Controller` from sensor readings alone).
-fn stands(seed: u64, through_controller: Option<&Path>) -> bool {
-    let mut env = FallRecovery::new(a1(), policy_task(), InitMode::Rsi).unwrap();
+/// robot's (MuJoCo driven by `Controller` from sensor readings alone; a balance reflex runs in
+/// the controller, not in MuJoCo's PD loop).
+fn stands(subject: &Subject, seed: u64, through_controller: Option<&Path>) -> bool {
+    let mut env = env_of(subject);
     let mut obs = vec![0.0f32; env.obs_dim()];
     env.reset(seed, &mut obs);
     let steps = env.config().episode_steps();
     let Some(dir) = through_controller else {
-        let mut policy = load_policy();
+        let mut policy = load_policy(subject);
         let mut last = Default::default();
         for _ in 0..steps {
             let a = policy.act(&obs);
@@ -225,8 +331,12 @@ fn stands(seed: u64, through_controller: Option<&Path>) -> bool {
     let hold = env.pd_targets().to_vec();
     let substeps = env.config().substeps();
     let w = env.world_mut();
+    w.set_balance_reflex(false);
     c.reset(&Reading::of(w).sensors(), Some(&hold));
     for _ in 0..steps * substeps {
+        // The contacts of this state (MuJoCo's list is of the step before), as a robot's
+        // foot switches read them now; mj_step computes the same again.
+        w.data_mut().forward();
         let targets = c.step(&Reading::of(w).sensors()).to_vec();
         w.pd_step(&targets);
     }
@@ -234,18 +344,84 @@ fn stands(seed: u64, through_controller: Option<&Path>) -> bool {
     env.status().success
 }
 
-#[test]
-fn a1_driven_by_the_controller_alone_stands_from_the_falls_getup_stands_from() {
-    let out = exported("sim2sim");
-    let seeds: Vec<u64> = (0..60).map(|i| 1_000_000_000 + i).collect();
+/// Falls that getup's own path and the controller's both run: how many each stood up from
+/// and how many ended differently.
+fn sim_to_sim(subject: &Subject, name: &str, falls: u64) -> (usize, usize, usize) {
+    let out = exported(subject, name);
+    let seeds: Vec<u64> = (0..falls).map(|i| 1_000_000_000 + i).collect();
     let results: Vec<(bool, bool)> = seeds
         .par_iter()
-        .map(|&s| (stands(s, None), stands(s, Some(&out))))
+        .map(|&s| (stands(subject, s, None), stands(subject, s, Some(&out))))
         .collect();
     let getup = results.iter().filter(|r| r.0).count();
     let controller = results.iter().filter(|r| r.1).count();
     let different = results.iter().filter(|r| r.0 != r.1).count();
-    eprintln!("getup {getup}/60, controller {controller}/60, {different} different");
+    eprintln!(
+        "{}: getup {getup}/{falls}, controller {controller}/{falls}, {different} different",
+        subject.robot
+    );
+    (getup, controller, different)
+}
+
+#[test]
+fn a1_driven_by_the_controller_alone_stands_from_the_falls_getup_stands_from() {
+    let (getup, _, different) = sim_to_sim(&A1, "sim2sim", 60);
     assert!(getup >= 54, "getup's own path stood from {getup}/60");
     assert!(different <= 1, "{different} of 60 falls ended differently");
+}
+
+#[test]
+fn sigmaban_driven_by_the_controller_and_its_reflex_stands_as_in_getup() {
+    let (getup, _, different) = sim_to_sim(&SIGMABAN, "sim2sim-sigmaban", 12);
+    assert!(getup >= 11, "getup's own path stood from {getup}/12");
+    assert!(different <= 1, "{different} of 12 falls ended differently");
+}
+
+/// A policy.yaml of format 1 (no masses, no reflex) still reads; a reflex that names a missing
+/// foot, or comes without the masses it needs, is refused by its field and file.
+#[test]
+fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
+    let out = exported(&SIGMABAN, "format");
+    let path = out.join("policy.yaml");
+    let desc = Description::load(&path).unwrap();
+    assert_eq!(desc.format, getup_deploy::description::FORMAT);
+    let mut old = serde_json::to_value(&desc).unwrap();
+    old["format"] = 1.into();
+    old.as_object_mut().unwrap().remove("balance");
+    let kin = old["kinematics"].as_object_mut().unwrap();
+    kin.remove("base_mass");
+    kin.remove("base_center_of_mass");
+    for link in kin["links"].as_array_mut().unwrap() {
+        let link = link.as_object_mut().unwrap();
+        link.remove("mass");
+        link.remove("center_of_mass");
+    }
+    // JSON is YAML.
+    let older = out.join("older.yaml");
+    std::fs::write(&older, old.to_string()).unwrap();
+    let read = Description::load(&older).unwrap();
+    assert!(read.balance.is_none());
+    assert_eq!(read.kinematics.mass(), 0.0);
+    assert_eq!(read.kinematics.links.len(), desc.kinematics.links.len());
+
+    let refused = |d: &Description| {
+        let bad = out.join("bad.yaml");
+        std::fs::write(&bad, d.to_yaml()).unwrap();
+        let e = Description::load(&bad).unwrap_err().to_string();
+        assert!(e.contains("bad.yaml"), "{e}");
+        e
+    };
+    let mut no_foot = desc.clone();
+    no_foot.balance.as_mut().unwrap().feet = vec![999];
+    let e = refused(&no_foot);
+    assert!(e.contains("balance.feet"), "{e}");
+    let mut massless = desc.clone();
+    massless.kinematics.base_mass = 0.0;
+    massless
+        .kinematics
+        .links
+        .iter_mut()
+        .for_each(|l| l.mass = 0.0);
+    let e = refused(&massless);
+    assert!(e.contains("balance") && e.contains("masses"), "{e}");
 }

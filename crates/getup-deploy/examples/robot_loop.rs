@@ -10,13 +10,16 @@
 use getup_deploy::{Controller, Sensors};
 use std::time::{Duration, Instant};
 
+/// Joint angles and speeds, base quaternion, gyro, base velocity.
+type Reading = (Vec<f64>, Vec<f64>, [f64; 4], [f64; 3], [f64; 3]);
+
 /// What a robot's driver offers: a reading per PD period and a way to command targets.
 struct Robot {
     joints: Vec<f64>,
 }
 
 impl Robot {
-    fn read(&self) -> (Vec<f64>, Vec<f64>, [f64; 4], [f64; 3], [f64; 3]) {
+    fn read(&self) -> Reading {
         let n = self.joints.len();
         // Lying on its back: the base turned upside down about x.
         (
@@ -50,6 +53,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         base_linear_velocity: velocity,
         joint_positions: &q,
         joint_velocities: &dq,
+        // Lying on its back: more than the feet touch the ground (read by a humanoid's
+        // balance reflex only).
+        feet_alone_on_ground: false,
     };
     // Start at rest, holding the joints where they are.
     controller.reset(&sensors, None);
@@ -67,6 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 base_linear_velocity: velocity,
                 joint_positions: &q,
                 joint_velocities: &dq,
+                feet_alone_on_ground: false,
             })
             .to_vec();
         slowest = slowest.max(t.elapsed());

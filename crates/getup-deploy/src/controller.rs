@@ -4,7 +4,7 @@
 use crate::action_map::JointActionMap;
 use crate::description::Description;
 use crate::filter::Butterworth;
-use crate::kinematics::{apply_transposed, quat_to_mat};
+use crate::kinematics::{Mat3, Vec3, add, apply, apply_transposed, quat_to_mat, sub};
 use crate::onnx::OnnxPolicy;
 use std::path::Path;
 
@@ -20,6 +20,10 @@ pub struct Sensors<'a> {
     /// Joint angles (rad) and speeds (rad/s) in the description's joint order.
     pub joint_positions: &'a [f64],
     pub joint_velocities: &'a [f64],
+    /// Whether the feet touch the ground and no other part of the robot does (foot switches,
+    /// or the state estimator's contact estimate). Only a policy trained over a balance reflex
+    /// (`balance` in policy.yaml) reads it.
+    pub feet_alone_on_ground: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -48,8 +52,23 @@ pub struct Controller {
     tick: usize,
     /// Where each observation component starts, looked up once.
     starts: Starts,
-    /// The kinematic tree's link frames, reused every PD period.
-    frames: Vec<(crate::kinematics::Vec3, crate::kinematics::Mat3)>,
+    /// The kinematic tree's link frames, reused every PD period (and a second set for the
+    /// centre of mass's velocity).
+    frames: Vec<(Vec3, Mat3)>,
+    moved: Vec<(Vec3, Mat3)>,
+    /// The balance reflex's input from the last reading: it acts one PD period later, as in
+    /// training (getup-sim's PD step reads the kinematics of the physics step before).
+    balance_input: Option<BalanceInput>,
+    /// The targets with the balance reflex's corrections.
+    balanced: Vec<f64>,
+}
+
+/// The centre of mass's offset from the feet and its velocity, horizontal, (forward, left) in
+/// the feet's heading (m, m/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BalanceInput {
+    pub offset: [f64; 2],
+    pub velocity: [f64; 2],
 }
 
 /// Starts of the observation components in the vector.
@@ -105,6 +124,9 @@ impl Controller {
         Ok(Controller {
             starts,
             frames: Vec::with_capacity(desc.kinematics.links.len()),
+            moved: Vec::with_capacity(desc.kinematics.links.len()),
+            balance_input: None,
+            balanced: vec![0.0; n],
             state_filter: Butterworth::new(s.order, s.cutoff_hz, s.rate_hz, obs),
             action_filter: Butterworth::new(a.order, a.cutoff_hz, a.rate_hz, n),
             raw: vec![0.0; obs],
@@ -157,6 +179,69 @@ impl Controller {
             .extremities_with(s.joint_positions, &mut self.frames, &mut self.raw[e..e + k]);
     }
 
+    /// The balance reflex's input from a reading (after [`Self::observe`] of it, whose link
+    /// frames it uses): None when the feet are not alone on the ground or the description has
+    /// no reflex.
+    fn balance_input_of(&mut self, s: &Sensors) -> Option<BalanceInput> {
+        let b = self.desc.balance.as_ref()?;
+        if !s.feet_alone_on_ground {
+            return None;
+        }
+        let kin = &self.desc.kinematics;
+        let r = quat_to_mat(&s.base_orientation);
+        let com = kin.center_of_mass(&self.frames);
+        let n = b.feet.len() as f64;
+        let (mut mid, mut heading) = ([0.0; 3], [0.0; 2]);
+        for &f in &b.feet {
+            let (p, fr) = &self.frames[f];
+            for k in 0..3 {
+                mid[k] += p[k] / n;
+            }
+            // The foot's x axis in the world.
+            let x = apply(&r, &[fr[0], fr[3], fr[6]]);
+            heading[0] += x[0];
+            heading[1] += x[1];
+        }
+        let norm = heading[0].hypot(heading[1]);
+        if norm < 1e-9 {
+            return None;
+        }
+        let fwd = [heading[0] / norm, heading[1] / norm];
+        let offset = apply(&r, &sub(&com, &mid));
+        // The centre of mass's velocity in the world: the base's, the base's turn about it, and
+        // its motion in the base frame with the joints (a central difference along qdot).
+        let h = 1e-6;
+        let q = s.joint_positions;
+        let at = |sign: f64, moved: &mut Vec<(Vec3, Mat3)>| {
+            let shifted: Vec<f64> = q
+                .iter()
+                .zip(s.joint_velocities)
+                .map(|(q, dq)| q + sign * h * dq)
+                .collect();
+            kin.link_frames(&shifted, moved);
+            kin.center_of_mass(moved)
+        };
+        let (ahead, behind) = (at(1.0, &mut self.moved), at(-1.0, &mut self.moved));
+        let in_base = sub(&ahead, &behind).map(|x| x / (2.0 * h));
+        let w = s.gyro;
+        let turn = [
+            w[1] * com[2] - w[2] * com[1],
+            w[2] * com[0] - w[0] * com[2],
+            w[0] * com[1] - w[1] * com[0],
+        ];
+        let velocity = add(&s.base_linear_velocity, &apply(&r, &add(&turn, &in_base)));
+        let frame = |x: &[f64]| [x[0] * fwd[0] + x[1] * fwd[1], x[1] * fwd[0] - x[0] * fwd[1]];
+        Some(BalanceInput {
+            offset: frame(&offset),
+            velocity: frame(&velocity),
+        })
+    }
+
+    /// The balance reflex's input the next PD period will act on (None: it will not act).
+    pub fn balance_input(&self) -> Option<BalanceInput> {
+        self.balance_input
+    }
+
     /// Starts at rest: the state filter at this reading, the action filter at `targets` (None:
     /// the measured joint angles, so the first targets hold the robot where it is).
     pub fn reset(&mut self, s: &Sensors, targets: Option<&[f64]>) {
@@ -167,16 +252,20 @@ impl Controller {
         let hold = targets.unwrap_or(s.joint_positions);
         self.commanded.copy_from_slice(&hold[..n]);
         self.action_filter.reset(&self.commanded);
+        self.balance_input = self.balance_input_of(s);
         self.tick = 0;
     }
 
     /// One PD period: takes the reading made since the last targets were applied (at the first
     /// call after [`Self::reset`], the reset's own) and returns the joint targets (rad) for the
-    /// next PD period. Every `pd_hz / policy_hz`-th call runs the policy.
+    /// next PD period. Every `pd_hz / policy_hz`-th call runs the policy. A balance reflex
+    /// (`balance` in policy.yaml) moves the targets by the previous reading's input.
     pub fn step(&mut self, s: &Sensors) -> &[f64] {
+        let reflex_input = self.balance_input;
         if self.tick > 0 {
             self.observe(s);
             self.state_filter.apply(&self.raw, &mut self.filtered);
+            self.balance_input = self.balance_input_of(s);
         }
         if self.tick.is_multiple_of(self.desc.substeps()) {
             for (o, &v) in self.obs.iter_mut().zip(&self.filtered) {
@@ -189,6 +278,15 @@ impl Controller {
         }
         self.action_filter.apply(&self.commanded, &mut self.targets);
         self.tick += 1;
-        &self.targets
+        let (Some(b), Some(input)) = (&self.desc.balance, reflex_input) else {
+            return &self.targets;
+        };
+        self.balanced.copy_from_slice(&self.targets);
+        let ([x, y], [vx, vy]) = (input.offset, input.velocity);
+        for j in &b.joints {
+            let c = j.forward * x + j.forward_rate * vx + j.left * y + j.left_rate * vy;
+            self.balanced[j.joint] += c.clamp(-b.max_correction, b.max_correction);
+        }
+        &self.balanced
     }
 }

@@ -3,8 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The file format's version, raised on any change a reader must know of.
-pub const FORMAT: u32 = 1;
+/// The file format's version, raised on any change a reader must know of. Format 2 added the
+/// links' masses and the balance reflex; a format-1 file still reads (it has neither).
+pub const FORMAT: u32 = 2;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -30,8 +31,13 @@ pub struct Description {
     /// The PD law and the motor limits it runs under.
     pub pd_law: String,
     pub motor_model: String,
-    /// The robot's kinematic tree from the base, for the extremity positions.
+    /// The robot's kinematic tree from the base, for the extremity positions (and, with a
+    /// balance reflex, the centre of mass).
     pub kinematics: Kinematics,
+    /// A balance reflex the policy was trained over, added to its targets in the PD loop;
+    /// absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub balance: Option<Balance>,
     /// What the policy was trained with that a robot must match (or knows it does not).
     pub notes: Vec<String>,
 }
@@ -104,6 +110,11 @@ pub struct Kinematics {
     /// Parents before children; `parent` is None for a link fixed to the base.
     pub links: Vec<Link>,
     pub extremities: Vec<Extremity>,
+    /// The base's own mass (kg) and centre of mass in its frame (m); 0 in format 1.
+    #[serde(default)]
+    pub base_mass: f64,
+    #[serde(default)]
+    pub base_center_of_mass: [f64; 3],
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -118,6 +129,11 @@ pub struct Link {
     pub orientation: [f64; 4],
     /// Hinge joints that move this link relative to its parent, applied in order.
     pub joints: Vec<Hinge>,
+    /// Mass (kg) and centre of mass in the link's frame (m); 0 in format 1.
+    #[serde(default)]
+    pub mass: f64,
+    #[serde(default)]
+    pub center_of_mass: [f64; 3],
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,6 +153,36 @@ pub struct Extremity {
     pub link: usize,
     /// The point in the link's frame (m).
     pub position: [f64; 3],
+}
+
+/// getup-sim's balance reflex (`[balance]` of a robot spec): while the feet are the only bodies
+/// on the ground, each listed joint's target moves by
+/// `forward * x + forward_rate * vx + left * y + left_rate * vy`, limited to
+/// +/-`max_correction`, where (x, y) is the centre of mass's offset from the feet links' mean
+/// origin and (vx, vy) its velocity, both horizontal and in the feet's mean heading (their
+/// links' x axes projected on the ground), forward and left.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Balance {
+    /// rad.
+    pub max_correction: f64,
+    /// The feet: indices into `kinematics.links`.
+    pub feet: Vec<usize>,
+    pub joints: Vec<BalanceJoint>,
+    /// When it acts, and with which inputs' timing.
+    pub meaning: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BalanceJoint {
+    /// Index into `joints` (action order).
+    pub joint: usize,
+    /// rad per m and rad per m/s.
+    pub forward: f64,
+    pub forward_rate: f64,
+    pub left: f64,
+    pub left_rate: f64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -177,9 +223,9 @@ impl Description {
     }
 
     fn check(&self) -> Result<(), String> {
-        if self.format != FORMAT {
+        if !(1..=FORMAT).contains(&self.format) {
             return Err(format!(
-                "format: {} (this getup-deploy reads format {FORMAT})",
+                "format: {} (this getup-deploy reads formats 1 to {FORMAT})",
                 self.format
             ));
         }
@@ -244,6 +290,25 @@ impl Description {
                 "kinematics.extremities: `{}` names link {}",
                 e.name, e.link
             ));
+        }
+        if let Some(b) = &self.balance {
+            let links = self.kinematics.links.len();
+            if b.feet.is_empty() || b.feet.iter().any(|&f| f >= links) {
+                return Err(format!(
+                    "balance.feet: {:?} must name one or more of the {links} links",
+                    b.feet
+                ));
+            }
+            if let Some(j) = b.joints.iter().find(|j| j.joint >= n) {
+                return Err(format!("balance.joints: joint {} of {n}", j.joint));
+            }
+            let mass = self.kinematics.base_mass
+                + self.kinematics.links.iter().map(|l| l.mass).sum::<f64>();
+            if mass.is_nan() || mass <= 0.0 {
+                return Err(
+                    "balance: the reflex needs the links' masses (kinematics: none given)".into(),
+                );
+            }
         }
         Ok(())
     }

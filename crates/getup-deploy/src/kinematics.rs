@@ -57,11 +57,11 @@ pub fn apply_transposed(r: &Mat3, v: &Vec3) -> Vec3 {
     ]
 }
 
-fn add(a: &Vec3, b: &Vec3) -> Vec3 {
+pub fn add(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
+pub fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
@@ -77,6 +77,15 @@ impl Kinematics {
     /// [`Self::extremities`] with the links' frames in a buffer the caller keeps (no allocation
     /// per call once it has grown: a controller calls this every PD period).
     pub fn extremities_with(&self, q: &[f64], frames: &mut Vec<(Vec3, Mat3)>, out: &mut [f64]) {
+        self.link_frames(q, frames);
+        for (k, e) in self.extremities.iter().enumerate() {
+            let (p, r) = frames[e.link];
+            out[3 * k..3 * k + 3].copy_from_slice(&add(&p, &apply(&r, &e.position)));
+        }
+    }
+
+    /// Every link's frame (origin, orientation) in the base frame at joint angles `q`.
+    pub fn link_frames(&self, q: &[f64], frames: &mut Vec<(Vec3, Mat3)>) {
         frames.clear();
         for link in &self.links {
             let (p0, r0) = link.parent.map_or(([0.0; 3], IDENTITY), |i| frames[i]);
@@ -90,9 +99,22 @@ impl Kinematics {
             }
             frames.push((p, r));
         }
-        for (k, e) in self.extremities.iter().enumerate() {
-            let (p, r) = frames[e.link];
-            out[3 * k..3 * k + 3].copy_from_slice(&add(&p, &apply(&r, &e.position)));
+    }
+
+    /// The robot's mass (kg): the base's and every link's.
+    pub fn mass(&self) -> f64 {
+        self.base_mass + self.links.iter().map(|l| l.mass).sum::<f64>()
+    }
+
+    /// The robot's centre of mass in the base frame (m), from [`Self::link_frames`]' output.
+    pub fn center_of_mass(&self, frames: &[(Vec3, Mat3)]) -> Vec3 {
+        let mut c = self.base_center_of_mass.map(|x| x * self.base_mass);
+        for (link, (p, r)) in self.links.iter().zip(frames) {
+            let at = add(p, &apply(r, &link.center_of_mass));
+            for k in 0..3 {
+                c[k] += link.mass * at[k];
+            }
         }
+        c.map(|x| x / self.mass())
     }
 }

@@ -15,7 +15,7 @@ pub mod onnx;
 
 pub use action_map::JointActionMap;
 #[cfg(feature = "onnx")]
-pub use controller::{Controller, Sensors};
+pub use controller::{BalanceInput, Controller, Sensors};
 pub use description::Description;
 #[cfg(feature = "onnx")]
 pub use onnx::{ActorNetwork, Dense, OnnxPolicy};

@@ -258,17 +258,10 @@ impl World {
     /// in the feet's mean heading (m, m/s), from the last step's kinematics; None unless the feet
     /// are the only bodies on the ground.
     pub fn com_over_feet(&mut self) -> Option<([f64; 2], [f64; 2])> {
-        let r = &self.robot;
-        let mut on_feet = false;
-        for b in bodies_on_ground(&self.data, r) {
-            if !r.feet.contains(&b) {
-                return None;
-            }
-            on_feet = true;
-        }
-        if !on_feet {
+        if !self.feet_alone_on_ground() {
             return None;
         }
+        let r = &self.robot;
         let (xpos, xmat) = (self.data.xpos(), self.data.xmat());
         let n = r.feet.len() as f64;
         let (mut mid, mut heading) = ([0.0; 2], [0.0; 2]);
@@ -290,6 +283,20 @@ impl World {
         let d = [com[0] - mid[0], com[1] - mid[1]];
         let frame = |x: [f64; 2]| [x[0] * fwd[0] + x[1] * fwd[1], x[1] * fwd[0] - x[0] * fwd[1]];
         Some((frame(d), frame([v[0], v[1]])))
+    }
+
+    /// Whether MuJoCo's current contact list has the feet on the ground and no other robot
+    /// body: when the balance reflex acts.
+    pub fn feet_alone_on_ground(&self) -> bool {
+        let r = &self.robot;
+        let mut on_feet = false;
+        for b in bodies_on_ground(&self.data, r) {
+            if !r.feet.contains(&b) {
+                return false;
+            }
+            on_feet = true;
+        }
+        on_feet
     }
 
     /// Adds the balance reflex's corrections (`[balance]` in the spec) to `targets`.
