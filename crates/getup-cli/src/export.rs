@@ -69,6 +69,13 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
         let first = m.body_jntadr()[b];
         for j in (0..m.body_jntnum()[b]).map(|k| (first + k) as usize) {
             let qpos = m.jnt_qposadr()[j] as usize;
+            if m.jnt_type()[j] != MjtJoint::mjJNT_HINGE {
+                bail!(
+                    "joint `{}` of body `{}` is not a hinge: policy.yaml's kinematics has hinges only",
+                    name(MjtObjBase::mjOBJ_JOINT, j),
+                    name(MjtObjBase::mjOBJ_BODY, b)
+                );
+            }
             let Some(index) = robot.joints.iter().position(|ji| ji.qpos == qpos) else {
                 bail!(
                     "joint `{}` of body `{}` is not one of the spec's joints",
@@ -99,12 +106,18 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
     let extremities = robot
         .extremity_sites
         .iter()
-        .map(|&s| Extremity {
-            name: name(MjtObjBase::mjOBJ_SITE, s),
-            link: link_of(m.site_bodyid()[s] as usize).expect("collected above"),
-            position: m.site_pos()[s],
+        .map(|&s| {
+            let site = name(MjtObjBase::mjOBJ_SITE, s);
+            let link = link_of(m.site_bodyid()[s] as usize).with_context(|| {
+                format!("site `{site}` is on the base itself: extremities must be below it")
+            })?;
+            Ok(Extremity {
+                name: site,
+                link,
+                position: m.site_pos()[s],
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>>>()?;
     Ok(Kinematics {
         links,
         extremities,
@@ -118,6 +131,12 @@ fn balance(robot: &Robot, kin: &Kinematics) -> Result<Option<Balance>> {
     let Some(spec) = &robot.spec.balance else {
         return Ok(None);
     };
+    if robot.feet.is_empty() {
+        bail!(
+            "robot `{}` has a [balance] reflex but no feet ([bodies] feet)",
+            robot.name()
+        );
+    }
     let m = &robot.model;
     let feet = robot
         .feet
@@ -146,7 +165,7 @@ fn balance(robot: &Robot, kin: &Kinematics) -> Result<Option<Balance>> {
         feet,
         joints,
         meaning: "acts on the PD period after the reading it is computed from (as trained), \
-                  while that reading has the feet alone on the ground \
+                  while that reading has one or more feet and no other link on the ground \
                   (Sensors::feet_alone_on_ground): the centre of mass from the links' masses, \
                   its velocity from the base's and the joints' (kinematics), relative to the \
                   feet links' mean origin"

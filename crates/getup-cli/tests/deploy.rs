@@ -424,4 +424,10 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
         .for_each(|l| l.mass = 0.0);
     let e = refused(&massless);
     assert!(e.contains("balance") && e.contains("masses"), "{e}");
+    let mut negative = desc.clone();
+    negative.balance.as_mut().unwrap().max_correction = -0.1;
+    assert!(refused(&negative).contains("balance.max_correction"));
+    let mut older_with_reflex = desc.clone();
+    older_with_reflex.format = 1;
+    assert!(refused(&older_with_reflex).contains("format-1"));
 }

@@ -20,9 +20,9 @@ pub struct Sensors<'a> {
     /// Joint angles (rad) and speeds (rad/s) in the description's joint order.
     pub joint_positions: &'a [f64],
     pub joint_velocities: &'a [f64],
-    /// Whether the feet touch the ground and no other part of the robot does (foot switches,
-    /// or the state estimator's contact estimate). Only a policy trained over a balance reflex
-    /// (`balance` in policy.yaml) reads it.
+    /// Whether one or more of the feet links (`balance.feet`) touch the ground and no other
+    /// link does (foot switches, or the state estimator's contact estimate; one foot down
+    /// counts). Only a policy trained over a balance reflex (`balance` in policy.yaml) reads it.
     pub feet_alone_on_ground: bool,
 }
 
@@ -56,6 +56,7 @@ pub struct Controller {
     /// centre of mass's velocity).
     frames: Vec<(Vec3, Mat3)>,
     moved: Vec<(Vec3, Mat3)>,
+    shifted: Vec<f64>,
     /// The balance reflex's input from the last reading: it acts one PD period later, as in
     /// training (getup-sim's PD step reads the kinematics of the physics step before).
     balance_input: Option<BalanceInput>,
@@ -125,6 +126,7 @@ impl Controller {
             starts,
             frames: Vec::with_capacity(desc.kinematics.links.len()),
             moved: Vec::with_capacity(desc.kinematics.links.len()),
+            shifted: Vec::with_capacity(n),
             balance_input: None,
             balanced: vec![0.0; n],
             state_filter: Butterworth::new(s.order, s.cutoff_hz, s.rate_hz, obs),
@@ -212,16 +214,18 @@ impl Controller {
         // its motion in the base frame with the joints (a central difference along qdot).
         let h = 1e-6;
         let q = s.joint_positions;
-        let at = |sign: f64, moved: &mut Vec<(Vec3, Mat3)>| {
-            let shifted: Vec<f64> = q
-                .iter()
-                .zip(s.joint_velocities)
-                .map(|(q, dq)| q + sign * h * dq)
-                .collect();
-            kin.link_frames(&shifted, moved);
+        let (moved, shifted) = (&mut self.moved, &mut self.shifted);
+        let mut at = |sign: f64| {
+            shifted.clear();
+            shifted.extend(
+                q.iter()
+                    .zip(s.joint_velocities)
+                    .map(|(q, dq)| q + sign * h * dq),
+            );
+            kin.link_frames(shifted, moved);
             kin.center_of_mass(moved)
         };
-        let (ahead, behind) = (at(1.0, &mut self.moved), at(-1.0, &mut self.moved));
+        let (ahead, behind) = (at(1.0), at(-1.0));
         let in_base = sub(&ahead, &behind).map(|x| x / (2.0 * h));
         let w = s.gyro;
         let turn = [

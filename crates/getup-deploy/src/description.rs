@@ -155,8 +155,8 @@ pub struct Extremity {
     pub position: [f64; 3],
 }
 
-/// getup-sim's balance reflex (`[balance]` of a robot spec): while the feet are the only bodies
-/// on the ground, each listed joint's target moves by
+/// getup-sim's balance reflex (`[balance]` of a robot spec): while one or more feet touch the
+/// ground and no other link does, each listed joint's target moves by
 /// `forward * x + forward_rate * vx + left * y + left_rate * vy`, limited to
 /// +/-`max_correction`, where (x, y) is the centre of mass's offset from the feet links' mean
 /// origin and (vx, vy) its velocity, both horizontal and in the feet's mean heading (their
@@ -292,6 +292,28 @@ impl Description {
             ));
         }
         if let Some(b) = &self.balance {
+            if self.format < 2 {
+                return Err(format!(
+                    "balance: a format-{} file has no balance reflex (it came in format 2)",
+                    self.format
+                ));
+            }
+            if !(b.max_correction.is_finite() && b.max_correction >= 0.0) {
+                return Err(format!(
+                    "balance.max_correction: must be >= 0 rad, got {}",
+                    b.max_correction
+                ));
+            }
+            if let Some(j) = b.joints.iter().find(|j| {
+                ![j.forward, j.forward_rate, j.left, j.left_rate]
+                    .iter()
+                    .all(|g| g.is_finite())
+            }) {
+                return Err(format!(
+                    "balance.joints: joint {}'s gains must be finite",
+                    j.joint
+                ));
+            }
             let links = self.kinematics.links.len();
             if b.feet.is_empty() || b.feet.iter().any(|&f| f >= links) {
                 return Err(format!(
