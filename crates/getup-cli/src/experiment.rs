@@ -313,7 +313,11 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
             points.push(((e + 1) as f64, mean, std));
         }
         bands.push(Band {
-            name: format!("{init} ({} seeds)", curves.len()),
+            name: format!(
+                "{init} ({} seed{})",
+                curves.len(),
+                if curves.len() == 1 { "" } else { "s" }
+            ),
             color: crate::plot::PALETTE[k % crate::plot::PALETTE.len()],
             points,
         });
