@@ -40,27 +40,14 @@ pub fn actor_network(policy: &Policy) -> ActorNetwork {
 pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
     let m = &robot.model;
     let name = |kind, id: usize| m.id_to_name(kind, id).unwrap_or("").to_string();
-    for &site in &robot.extremity_sites {
-        let mut b = m.site_bodyid()[site] as usize;
-        while b != robot.base_body {
-            if b == 0 {
-                bail!(
-                    "site `{}` is not on the robot",
-                    name(MjtObjBase::mjOBJ_SITE, site)
-                );
-            }
-            b = m.body_parentid()[b] as usize;
-        }
-    }
-    // The base's subtree; MuJoCo numbers parents before children.
-    let mut needed = std::collections::BTreeSet::new();
+    // The base's subtree, parents before children (MuJoCo numbers bodies so).
+    let mut order: Vec<usize> = Vec::new();
     for b in robot.base_body + 1..m.body_parentid().len() {
         let parent = m.body_parentid()[b] as usize;
-        if parent == robot.base_body || needed.contains(&parent) {
-            needed.insert(b);
+        if parent == robot.base_body || order.contains(&parent) {
+            order.push(b);
         }
     }
-    let order: Vec<usize> = needed.into_iter().collect();
     let link_of = |b: usize| order.iter().position(|&o| o == b);
     let mut links = Vec::new();
     for &b in &order {
@@ -109,7 +96,7 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
         .map(|&s| {
             let site = name(MjtObjBase::mjOBJ_SITE, s);
             let link = link_of(m.site_bodyid()[s] as usize).with_context(|| {
-                format!("site `{site}` is on the base itself: extremities must be below it")
+                format!("site `{site}` is not on a body below the base: extremities must be")
             })?;
             Ok(Extremity {
                 name: site,

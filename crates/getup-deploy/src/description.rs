@@ -324,8 +324,7 @@ impl Description {
             if let Some(j) = b.joints.iter().find(|j| j.joint >= n) {
                 return Err(format!("balance.joints: joint {} of {n}", j.joint));
             }
-            let mass = self.kinematics.base_mass
-                + self.kinematics.links.iter().map(|l| l.mass).sum::<f64>();
+            let mass = self.kinematics.mass();
             if mass.is_nan() || mass <= 0.0 {
                 return Err(
                     "balance: the reflex needs the links' masses (kinematics: none given)".into(),

@@ -251,7 +251,6 @@ fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
     assert!(worst < 0.0, "{worst}");
 }
 
-/// The named term of the last step's reward.
 /// The reward term `name` paid on a step of A1 lying on its back, holding its posture.
 fn paid_lying_on_its_back(cfg: TaskConfig, name: &str) -> f64 {
     let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
@@ -262,6 +261,7 @@ fn paid_lying_on_its_back(cfg: TaskConfig, name: &str) -> f64 {
     reward_term(&lying, name)
 }
 
+/// The named term of the last step's reward.
 fn reward_term(e: &FallRecovery, name: &str) -> f64 {
     e.last_reward()
         .terms
