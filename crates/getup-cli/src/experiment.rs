@@ -12,7 +12,7 @@ use crate::run_config::TrainConfig;
 use anyhow::{Context, Result, bail};
 use getup_task::InitMode;
 use getup_task::comparison::{Group, RunMeasures, comparison_markdown};
-use getup_task::curve::read_curve;
+use getup_task::curve::{CurveRow, read_curve};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 
@@ -283,23 +283,58 @@ fn run_one(
     Err(anyhow::Error::new(cmd.exec()).context("starting getup train"))
 }
 
+/// The runs with a curve, split once for every measure: while any run has finished its
+/// episodes, an unfinished run is left out of success.csv and comparison.md (its episodes would
+/// cut every run's common window and its first stand short, and its `best/` is not yet its
+/// result); while none has, all are measured. The bands of curves.png show every run.
+struct Measured<'a> {
+    runs: Vec<(&'a Run, Vec<CurveRow>)>,
+    /// Every unfinished run, by name and episodes so far.
+    unfinished: Vec<String>,
+    /// No run has finished: `runs` are the unfinished ones.
+    none_finished: bool,
+}
+
+impl<'a> Measured<'a> {
+    fn split(curves: &[(&'a Run, Vec<CurveRow>)], episodes: usize) -> Self {
+        let (finished, unfinished): (Vec<_>, Vec<_>) = curves
+            .iter()
+            .cloned()
+            .partition(|(_, c)| c.len() >= episodes);
+        let names = unfinished
+            .iter()
+            .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
+            .collect();
+        let none_finished = finished.is_empty();
+        Self {
+            runs: if none_finished { unfinished } else { finished },
+            unfinished: names,
+            none_finished,
+        }
+    }
+}
+
 /// Mean and standard deviation of the test return per initialisation and episode, over the
 /// seeds that reached that episode; written as CSV and drawn with a band.
 fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
+    let curves: Vec<(&Run, Vec<CurveRow>)> = runs
+        .iter()
+        .filter_map(|r| Some((r, read_curve(&r.dir.join("curve.csv")).ok()?)))
+        .filter(|(_, c)| !c.is_empty())
+        .collect();
     let mut csv =
         String::from("init,episode,mean_test_return,std_test_return,seeds,test_success_rate\n");
     let mut bands = Vec::new();
     for (k, init) in args.inits.iter().enumerate() {
-        let curves: Vec<Vec<getup_task::curve::CurveRow>> = runs
+        let mine: Vec<&Vec<CurveRow>> = curves
             .iter()
-            .filter(|r| &r.init == init)
-            .filter_map(|r| read_curve(&r.dir.join("curve.csv")).ok())
+            .filter(|(r, _)| &r.init == init)
+            .map(|(_, c)| c)
             .collect();
-        let longest = curves.iter().map(|c| c.len()).max().unwrap_or(0);
+        let longest = mine.iter().map(|c| c.len()).max().unwrap_or(0);
         let mut points = Vec::new();
         for e in 0..longest {
-            let at: Vec<&getup_task::curve::CurveRow> =
-                curves.iter().filter_map(|c| c.get(e)).collect();
+            let at: Vec<&CurveRow> = mine.iter().filter_map(|c| c.get(e)).collect();
             let n = at.len() as f64;
             let mean = at.iter().map(|r| r.test_return).sum::<f64>() / n;
             let std = (at
@@ -315,8 +350,8 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         bands.push(Band {
             name: format!(
                 "{init} ({} seed{})",
-                curves.len(),
-                if curves.len() == 1 { "" } else { "s" }
+                mine.len(),
+                if mine.len() == 1 { "" } else { "s" }
             ),
             color: crate::plot::PALETTE[k % crate::plot::PALETTE.len()],
             points,
@@ -338,44 +373,20 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         args.out.join("curves.png").display(),
         args.out.join("summary.csv").display()
     );
+    let measured = Measured::split(&curves, args.episodes);
     let rates = if args.eval_runs > 0 {
-        // As in comparison.md: while any run has finished, an unfinished run's `best/` is not
-        // yet its result.
-        let finished: Vec<&Run> = runs
-            .iter()
-            .filter(|r| r.episodes_done() >= args.episodes)
-            .collect();
-        let evaluated = if finished.is_empty() {
-            runs.iter().collect()
-        } else {
-            finished
-        };
+        let evaluated: Vec<&Run> = measured.runs.iter().map(|(r, _)| *r).collect();
         success_rates(args, &evaluated)?
     } else {
         Vec::new()
     };
-    compare(args, runs, &rates)
+    compare(args, &measured, &rates)
 }
 
 /// `comparison.md`: each init's measures over its seeds (mean +/- std) and Welch's p of each
 /// init against the first (`getup_task::comparison`), printed too.
-fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<()> {
-    let curves: Vec<(&Run, Vec<getup_task::curve::CurveRow>)> = runs
-        .iter()
-        .filter_map(|r| Some((r, read_curve(&r.dir.join("curve.csv")).ok()?)))
-        .filter(|(_, c)| !c.is_empty())
-        .collect();
-    // An unfinished run is left out of the measures while any run has finished: its episodes
-    // would cut every run's common window (and its first stand) short. Named under the table.
-    let (finished, unfinished): (Vec<_>, Vec<_>) = curves
-        .into_iter()
-        .partition(|(_, c)| c.len() >= args.episodes);
-    let measured = if finished.is_empty() {
-        &unfinished
-    } else {
-        &finished
-    };
-    let Some(common) = measured.iter().map(|(_, c)| c.len()).min() else {
+fn compare(args: &ExperimentArgs, measured: &Measured, rates: &[SeedRates]) -> Result<()> {
+    let Some(common) = measured.runs.iter().map(|(_, c)| c.len()).min() else {
         return Ok(());
     };
     let groups: Vec<Group> = args
@@ -384,6 +395,7 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         .map(|init| Group {
             init: init.to_string(),
             runs: measured
+                .runs
                 .iter()
                 .filter(|(r, _)| &r.init == init)
                 .map(|(r, c)| {
@@ -399,13 +411,9 @@ fn compare(args: &ExperimentArgs, runs: &[Run], rates: &[SeedRates]) -> Result<(
         .filter(|g| !g.runs.is_empty())
         .collect();
     let mut table = comparison_markdown(&groups, common);
-    let named: Vec<String> = unfinished
-        .iter()
-        .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
-        .collect();
-    if !named.is_empty() {
-        let (n, named) = (args.episodes, named.join(", "));
-        table += &if finished.is_empty() {
+    if !measured.unfinished.is_empty() {
+        let (n, named) = (args.episodes, measured.unfinished.join(", "));
+        table += &if measured.none_finished {
             format!(
                 "\nNo run has finished its {n} episodes; the table is over all of them: {named}.\n"
             )
