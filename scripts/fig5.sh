@@ -1,20 +1,27 @@
 #!/usr/bin/env bash
 # Fig. 5A-D at the paper's scale (issue 27): KSI against RSI with each quadruped's recipe as
 # shipped, 6 seeds for A1 and Spotmicro, 3 for B1 and Jueying Pro, 10 seeded falls per policy.
-# About 11 core-hours on this machine; every line resumes where it stopped (rerun the script),
+# About 11 core-hours on this machine; rerun the script to go on where it stopped,
 # and `--jobs 2` keeps both cores busy. Outputs: runs/fig5/<robot>/{curves.png, summary.csv,
-# success.csv, comparison.md}; copy them to results/fig5/<robot>/. Where runs/ may not outlive a
-# session, `scripts/keep-runs.sh runs/fig5/<robot> results/fig5/<robot> <episodes>` keeps each
-# finished run's curve and best/ for git, and `getup experiment ... --summary-only --out
-# results/fig5/<robot>` summarises the kept runs of every session.
+# success.csv, comparison.md}. runs/ may not outlive a session, so after each robot the finished
+# runs' curve and best/ are kept for git in results/fig5/<robot>/ (scripts/keep-runs.sh) and
+# summarised there with the kept runs of earlier sessions (`--summary-only`): commit that folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 getup=${GETUP:-target/release/getup}
 [ -x "$getup" ] || cargo build --release -p getup-cli
 run() { # robot episodes seeds...
   local robot=$1 episodes=$2; shift 2
+  # Runs kept by an earlier session count as done (experiment skips a run whose curve is full).
+  mkdir -p "runs/fig5/$robot"
+  for kept in "results/fig5/$robot"/*/; do
+    [ -d "$kept" ] && [ ! -e "runs/fig5/$robot/$(basename "$kept")" ] && cp -r "$kept" "runs/fig5/$robot/"
+  done
   nice "$getup" experiment --robot "$robot" --inits ksi rsi --seeds "$@" --episodes "$episodes" \
     --eval-runs 10 --jobs 2 --out "runs/fig5/$robot"
+  scripts/keep-runs.sh "runs/fig5/$robot" "results/fig5/$robot" "$episodes"
+  nice "$getup" experiment --robot "$robot" --inits ksi rsi --seeds "$@" --episodes "$episodes" \
+    --eval-runs 10 --out "results/fig5/$robot" --summary-only
 }
 run a1 120 0 1 2 3 4 5
 run spotmicro 150 0 1 2 3 4 5
