@@ -225,17 +225,32 @@ pub(crate) enum Command {
 /// Which robot, how its episodes start, and the seed: shared by `rollout` and `train`.
 #[derive(clap::Args)]
 pub(crate) struct StartArgs {
-    /// A bundled robot's name (`getup robots`) or a robot folder (its MJCF + robot.toml).
-    #[arg(long, default_value = "a1")]
-    pub(crate) robot: String,
+    /// A bundled robot's name (`getup robots`) or a robot folder (its MJCF + robot.toml)
+    /// [default: a1, or train's --config file's `robot`].
+    #[arg(long)]
+    pub(crate) robot: Option<String>,
     /// ksi, ksi-a, ksi-b, rsi, ksi+rsi (half random falls, beyond the paper) or posture:<name>.
     /// Default: the robot's recipe's (train: ksi+rsi for a quadruped, ksi for a humanoid;
     /// rollout: ksi).
     #[arg(long)]
     pub(crate) init: Option<InitMode>,
-    #[arg(long, default_value_t = 0)]
-    pub(crate) seed: u64,
+    /// [default: 0, or train's --config file's `seed`]
+    #[arg(long)]
+    pub(crate) seed: Option<u64>,
 }
+
+impl StartArgs {
+    pub(crate) fn robot(&self) -> &str {
+        self.robot.as_deref().unwrap_or(DEFAULT_ROBOT)
+    }
+
+    pub(crate) fn seed(&self) -> u64 {
+        self.seed.unwrap_or(0)
+    }
+}
+
+/// The robot of a command not told which.
+pub(crate) const DEFAULT_ROBOT: &str = "a1";
 
 #[derive(clap::Args)]
 pub(crate) struct TrainArgs {
@@ -268,8 +283,8 @@ pub(crate) struct TrainArgs {
     #[arg(long, value_parser = numbers::share)]
     pub(crate) until_success: Option<f64>,
     /// A TOML file with any of the run's settings (see a run's config.toml), laid over the defaults
-    /// that --robot, --init, --seed and --fixed-entropy pick; --num-envs, --samples-per-episode and
-    /// --updates-per-step override it.
+    /// of its robot's recipe; --robot, --init, --seed, --num-envs, --samples-per-episode and
+    /// --updates-per-step, where given, win over it.
     #[arg(long)]
     pub(crate) config: Option<PathBuf>,
     /// Parallel environments.

@@ -18,7 +18,7 @@ pub(crate) fn rollout(
     let mut trace_rows = String::from("episode,time,x,y,z,roll,pitch,max_speed,success\n");
     use rand::SeedableRng;
     use rand_distr::Distribution;
-    let robot = load_robot(&start.robot)?;
+    let robot = load_robot(start.robot())?;
     let held = match hold_posture {
         None => None,
         Some(name) => Some(
@@ -26,7 +26,7 @@ pub(crate) fn rollout(
                 .spec
                 .posture(name)
                 .with_context(|| {
-                    format!("--hold: robot `{}` has no posture `{name}`", start.robot)
+                    format!("--hold: robot `{}` has no posture `{name}`", start.robot())
                 })?
                 .joints
                 .clone(),
@@ -39,12 +39,12 @@ pub(crate) fn rollout(
     )
     .map_err(anyhow::Error::msg)?;
     let mut obs = vec![0.0; env.obs_dim()];
-    let start_seed = start.seed;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(start.seed);
+    let start_seed = start.seed();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(start.seed());
     let normal = rand_distr::Normal::new(0.0, noise.max(0.0)).context("--noise")?;
     let mut unstable = Vec::new();
     for ep in 0..episodes {
-        env.reset(start.seed + ep, &mut obs);
+        env.reset(start.seed() + ep, &mut obs);
         let start = env.start_posture().unwrap_or("random").to_string();
         let hold = match &held {
             None => env.hold_action(),

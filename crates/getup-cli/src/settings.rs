@@ -99,21 +99,39 @@ pub(crate) fn code_defaults(
 }
 
 pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> {
-    let (robot, init, seed) = (&args.start.robot, args.start.init.clone(), args.start.seed);
+    // What the command line names wins over the file, and the file over the defaults, which
+    // are the recipe of the robot in effect (a file naming a humanoid trains as one).
+    let file = args.config.as_deref().map(read_table).transpose()?;
+    let robot = match (
+        &args.start.robot,
+        file.as_ref().and_then(|t| t.get("robot")),
+    ) {
+        (Some(robot), _) => robot.clone(),
+        (None, Some(toml::Value::String(robot))) => robot.clone(),
+        _ => crate::args::DEFAULT_ROBOT.to_string(),
+    };
+    let (init, seed) = (args.start.init.clone(), args.start.seed());
     let defaults = if args.no_recipe {
         code_defaults(
-            robot,
-            init.unwrap_or(InitMode::Ksi),
+            &robot,
+            init.clone().unwrap_or(InitMode::Ksi),
             seed,
             args.fixed_entropy,
         )
     } else {
-        default_train_config(robot, init, seed, args.fixed_entropy)?
+        default_train_config(&robot, init.clone(), seed, args.fixed_entropy)?
     };
-    let mut cfg = match &args.config {
-        Some(path) => config_over(defaults, path)?,
-        None => defaults,
+    let mut cfg = match (&args.config, file) {
+        (Some(path), Some(file)) => table_over(defaults, file, path)?,
+        _ => defaults,
     };
+    cfg.robot = robot;
+    if let Some(init) = init {
+        cfg.init = init;
+    }
+    if let Some(seed) = args.start.seed {
+        cfg.seed = seed;
+    }
     if let Some(n) = args.num_envs {
         cfg.learner.num_envs = n;
     }
@@ -144,10 +162,21 @@ pub(crate) fn config_over(
     defaults: run_config::TrainConfig,
     path: &Path,
 ) -> Result<run_config::TrainConfig> {
+    table_over(defaults, read_table(path)?, path)
+}
+
+fn read_table(path: &Path) -> Result<toml::Table> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let file: toml::Table =
-        toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("{}: not TOML", path.display()))
+}
+
+/// `file` (read from `path`) laid over `defaults`.
+fn table_over(
+    defaults: run_config::TrainConfig,
+    file: toml::Table,
+    path: &Path,
+) -> Result<run_config::TrainConfig> {
     let mut merged = toml::Table::try_from(&defaults)?;
     overlay(&mut merged, file);
     toml::Value::Table(merged)
@@ -279,5 +308,50 @@ mod recipe_tests {
             assert_eq!(cfg.task.success_bonus, 0.0, "{robot}");
             assert!(!cfg.task.assist.is_on(), "{robot}");
         }
+    }
+
+    /// `getup train` with these arguments after `train`, and a --config file of `text`.
+    fn train_with(args: &[&str], text: &str) -> run_config::TrainConfig {
+        #[derive(clap::Parser)]
+        struct Line {
+            #[command(flatten)]
+            train: TrainArgs,
+        }
+        let dir = std::env::temp_dir().join(format!("getup-settings-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join(format!("{}.toml", args.join("_").replace('-', "")));
+        std::fs::write(&file, text).unwrap();
+        let mut line = vec![
+            "train",
+            "--out",
+            "unused",
+            "--config",
+            file.to_str().unwrap(),
+        ];
+        line.extend_from_slice(args);
+        let line = <Line as clap::Parser>::try_parse_from(line).unwrap();
+        train_config(&line.train).unwrap()
+    }
+
+    #[test]
+    fn the_command_line_wins_over_the_config_file_and_the_file_over_the_recipe() {
+        let run = "robot = \"b1\"\nseed = 0\ninit = \"rsi\"\n";
+        // A run's config.toml reused with another seed trains that seed, its robot and init kept.
+        let reused = train_with(&["--seed", "2"], run);
+        assert_eq!((reused.robot.as_str(), reused.seed), ("b1", 2));
+        assert_eq!(reused.init, InitMode::Rsi);
+        let flags = train_with(&["--robot", "a1", "--init", "ksi", "--seed", "5"], run);
+        assert_eq!((flags.robot.as_str(), flags.seed), ("a1", 5));
+        assert_eq!(flags.init, InitMode::Ksi);
+        // The file's robot picks the recipe: a file naming a humanoid trains as one.
+        let humanoid = train_with(&[], "robot = \"sigmaban\"\nseed = 4\n");
+        assert_eq!((humanoid.robot.as_str(), humanoid.seed), ("sigmaban", 4));
+        assert!(humanoid.task.assist.is_on());
+        assert_eq!(humanoid.init, InitMode::Ksi);
+        // Named nowhere: A1, seed 0, its recipe.
+        let plain = train_with(&[], "[task]\nsuccess_bonus = 2.0\n");
+        assert_eq!((plain.robot.as_str(), plain.seed), ("a1", 0));
+        assert_eq!(plain.init, InitMode::KsiRsi);
+        assert_eq!(plain.task.success_bonus, 2.0);
     }
 }
