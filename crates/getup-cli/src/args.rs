@@ -226,7 +226,7 @@ pub(crate) enum Command {
 #[derive(clap::Args)]
 pub(crate) struct StartArgs {
     /// A bundled robot's name (`getup robots`) or a robot folder (its MJCF + robot.toml)
-    /// [default: a1, or train's --config file's `robot`].
+    /// [default: a1; train: the --config file's `robot` if it names one].
     #[arg(long)]
     pub(crate) robot: Option<String>,
     /// ksi, ksi-a, ksi-b, rsi, ksi+rsi (half random falls, beyond the paper) or posture:<name>.
@@ -234,7 +234,7 @@ pub(crate) struct StartArgs {
     /// rollout: ksi).
     #[arg(long)]
     pub(crate) init: Option<InitMode>,
-    /// [default: 0, or train's --config file's `seed`]
+    /// [default: 0; train: the --config file's `seed` if it names one]
     #[arg(long)]
     pub(crate) seed: Option<u64>,
 }

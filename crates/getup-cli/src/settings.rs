@@ -317,9 +317,12 @@ mod recipe_tests {
             #[command(flatten)]
             train: TrainArgs,
         }
+        // A file of its own per call: tests of one binary run in parallel in one process.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         let dir = std::env::temp_dir().join(format!("getup-settings-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let file = dir.join(format!("{}.toml", args.join("_").replace('-', "")));
+        let file = dir.join(format!("config-{call}.toml"));
         std::fs::write(&file, text).unwrap();
         let mut line = vec![
             "train",
@@ -330,7 +333,9 @@ mod recipe_tests {
         ];
         line.extend_from_slice(args);
         let line = <Line as clap::Parser>::try_parse_from(line).unwrap();
-        train_config(&line.train).unwrap()
+        let cfg = train_config(&line.train).unwrap();
+        std::fs::remove_file(&file).unwrap();
+        cfg
     }
 
     #[test]
