@@ -247,6 +247,18 @@ impl StartArgs {
     pub(crate) fn seed(&self) -> u64 {
         self.seed.unwrap_or(0)
     }
+
+    /// The flags given that a resumed run does not take (it keeps its config.toml's).
+    pub(crate) fn given(&self) -> Vec<&'static str> {
+        [
+            ("--robot", self.robot.is_some()),
+            ("--init", self.init.is_some()),
+            ("--seed", self.seed.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
+    }
 }
 
 /// The robot of a command not told which.

@@ -334,6 +334,14 @@ fn run(cli: Cli) -> Result<()> {
                 (None, None) => getup_rl::Budget::Minutes(30.0),
             };
             let changes = args.config.as_deref().filter(|_| args.resume);
+            let given = args.start.given();
+            if args.resume && args.out.join("config.toml").is_file() && !given.is_empty() {
+                eprintln!(
+                    "warning: {} not used: a resumed run keeps the robot, init and seed of its \
+                     config.toml (a new init goes in --config)",
+                    given.join(", ")
+                );
+            }
             train::train(
                 cfg,
                 &args.out,

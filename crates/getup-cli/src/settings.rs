@@ -359,4 +359,28 @@ mod recipe_tests {
         assert_eq!(plain.init, InitMode::KsiRsi);
         assert_eq!(plain.task.success_bonus, 2.0);
     }
+
+    #[test]
+    fn the_flags_a_resume_does_not_take_are_named() {
+        #[derive(clap::Parser)]
+        struct Line {
+            #[command(flatten)]
+            train: TrainArgs,
+        }
+        let given = |args: &[&str]| {
+            let mut line = vec!["train", "--out", "unused", "--resume"];
+            line.extend_from_slice(args);
+            <Line as clap::Parser>::try_parse_from(line)
+                .unwrap()
+                .train
+                .start
+                .given()
+        };
+        assert!(given(&[]).is_empty());
+        assert_eq!(given(&["--seed", "2"]), ["--seed"]);
+        assert_eq!(
+            given(&["--init", "rsi", "--robot", "b1"]),
+            ["--robot", "--init"]
+        );
+    }
 }
