@@ -296,11 +296,9 @@ struct Measured<'a> {
 }
 
 impl<'a> Measured<'a> {
-    fn split(curves: &[(&'a Run, Vec<CurveRow>)], episodes: usize) -> Self {
-        let (finished, unfinished): (Vec<_>, Vec<_>) = curves
-            .iter()
-            .cloned()
-            .partition(|(_, c)| c.len() >= episodes);
+    fn split(curves: Vec<(&'a Run, Vec<CurveRow>)>, episodes: usize) -> Self {
+        let (finished, unfinished): (Vec<_>, Vec<_>) =
+            curves.into_iter().partition(|(_, c)| c.len() >= episodes);
         let names = unfinished
             .iter()
             .map(|(r, c)| format!("{} ({} episodes)", Run::name(&r.init, r.seed), c.len()))
@@ -373,7 +371,7 @@ fn summarise(args: &ExperimentArgs, runs: &[Run]) -> Result<()> {
         args.out.join("curves.png").display(),
         args.out.join("summary.csv").display()
     );
-    let measured = Measured::split(&curves, args.episodes);
+    let measured = Measured::split(curves, args.episodes);
     let rates = if args.eval_runs > 0 {
         let evaluated: Vec<&Run> = measured.runs.iter().map(|(r, _)| *r).collect();
         success_rates(args, &evaluated)?

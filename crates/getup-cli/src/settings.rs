@@ -310,13 +310,15 @@ mod recipe_tests {
         }
     }
 
+    /// A `getup train` command line.
+    #[derive(clap::Parser)]
+    struct Line {
+        #[command(flatten)]
+        train: TrainArgs,
+    }
+
     /// `getup train` with these arguments after `train`, and a --config file of `text`.
     fn train_with(args: &[&str], text: &str) -> run_config::TrainConfig {
-        #[derive(clap::Parser)]
-        struct Line {
-            #[command(flatten)]
-            train: TrainArgs,
-        }
         // A file of its own per call: tests of one binary run in parallel in one process.
         static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
@@ -362,11 +364,6 @@ mod recipe_tests {
 
     #[test]
     fn the_flags_a_resume_does_not_take_are_named() {
-        #[derive(clap::Parser)]
-        struct Line {
-            #[command(flatten)]
-            train: TrainArgs,
-        }
         let given = |args: &[&str]| {
             let mut line = vec!["train", "--out", "unused", "--resume"];
             line.extend_from_slice(args);
