@@ -82,8 +82,9 @@ pub struct Welch {
     pub p: f64,
 }
 
-/// None when either sample has fewer than 2 values. Two samples without spread give p = 1 if
-/// their means are equal and p = 0 otherwise.
+/// None when either sample has fewer than 2 values, or when neither has any spread: the t
+/// statistic is then undefined, and with a handful of seeds two constant samples say nothing
+/// about significance.
 pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
     let (sa, sb) = (spread(a)?, spread(b)?);
     if sa.n < 2 || sb.n < 2 {
@@ -91,16 +92,10 @@ pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
     }
     let (ea, eb) = (sa.std.powi(2) / sa.n as f64, sb.std.powi(2) / sb.n as f64);
     let se2 = ea + eb;
-    let diff = sa.mean - sb.mean;
     if se2 == 0.0 {
-        let p = if diff == 0.0 { 1.0 } else { 0.0 };
-        let t = if diff == 0.0 {
-            0.0
-        } else {
-            diff.signum() * f64::INFINITY
-        };
-        return Some(Welch { t, df: f64::NAN, p });
+        return None;
     }
+    let diff = sa.mean - sb.mean;
     let t = diff / se2.sqrt();
     let df = se2.powi(2) / (ea.powi(2) / (sa.n - 1) as f64 + eb.powi(2) / (sb.n - 1) as f64);
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
@@ -200,7 +195,8 @@ pub fn comparison_markdown(groups: &[Group], common_episodes: usize) -> String {
         .collect();
     out += &format!(
         "\nMean +/- sample standard deviation over seeds; p: Welch's two-sided t-test against {} \
-         (bold below {SIGNIFICANCE}). Mean test return over the first {common_episodes} episodes \
+         (bold below {SIGNIFICANCE}; - where a group has fewer than 2 seeds or neither has any \
+         spread). Mean test return over the first {common_episodes} episodes \
          (every run's). Rates in %.",
         groups.first().map_or("-", |g| g.init.as_str())
     );
@@ -244,8 +240,10 @@ mod tests {
     #[test]
     fn welch_edge_cases() {
         assert!(welch(&[1.0], &[2.0, 3.0]).is_none());
-        assert_eq!(welch(&[1.0, 1.0], &[1.0, 1.0]).unwrap().p, 1.0);
-        assert_eq!(welch(&[1.0, 1.0], &[0.0, 0.0]).unwrap().p, 0.0);
+        assert!(welch(&[1.0, 1.0], &[1.0, 1.0]).is_none());
+        assert!(welch(&[1.0, 1.0], &[0.0, 0.0]).is_none());
+        // One sample with spread is enough for a defined test.
+        assert!(welch(&[1.0, 1.0], &[0.0, 0.5]).unwrap().p > 0.0);
         let s = spread(&[1.0, 2.0, 3.0]).unwrap();
         assert_eq!((s.mean, s.std, s.n), (2.0, 1.0, 3));
     }
