@@ -3,7 +3,7 @@
 # shipped, 6 seeds for A1 and Spotmicro, 3 for B1 and Jueying Pro, 10 seeded falls per policy.
 # About 11 core-hours on this machine; rerun the script to go on where it stopped,
 # and `--jobs 2` keeps both cores busy. Outputs: runs/fig5/<robot>/{curves.png, summary.csv,
-# success.csv, comparison.md}. runs/ may not outlive a session, so after each robot the finished
+# success.csv, comparison.md}. runs/ may not outlive a session, so after each seed the finished
 # runs' curve and best/ are kept for git in results/fig5/<robot>/ (scripts/keep-runs.sh) and
 # summarised there with the kept runs of earlier sessions (`--summary-only`): commit that folder.
 set -euo pipefail
@@ -17,13 +17,23 @@ run() { # robot episodes seeds...
   for kept in "results/fig5/$robot"/*/; do
     [ -d "$kept" ] && [ ! -e "runs/fig5/$robot/$(basename "$kept")" ] && cp -r "$kept" "runs/fig5/$robot/"
   done
-  nice "$getup" experiment --robot "$robot" --inits ksi rsi --seeds "$@" --episodes "$episodes" \
-    --eval-runs 10 --jobs 2 --out "runs/fig5/$robot"
-  scripts/keep-runs.sh "runs/fig5/$robot" "results/fig5/$robot" "$episodes"
+  # One seed at a time (its KSI and RSI runs side by side), each pair kept as soon as it is done:
+  # a session that stops mid-robot loses one pair at most.
+  for seed in "$@"; do
+    nice "$getup" experiment --robot "$robot" --inits ksi rsi --seeds "$seed" \
+      --episodes "$episodes" --eval-runs 10 --jobs 2 --out "runs/fig5/$robot"
+    scripts/keep-runs.sh "runs/fig5/$robot" "results/fig5/$robot" "$episodes"
+  done
   nice "$getup" experiment --robot "$robot" --inits ksi rsi --seeds "$@" --episodes "$episodes" \
     --eval-runs 10 --out "results/fig5/$robot" --summary-only
 }
-run a1 120 0 1 2 3 4 5
-run spotmicro 150 0 1 2 3 4 5
-run b1 150 0 1 2
-run jueying_pro 200 0 1 2
+# FIG5_ROBOTS="a1 b1" scripts/fig5.sh runs only those robots.
+for robot in ${FIG5_ROBOTS:-a1 spotmicro b1 jueying_pro}; do
+  case $robot in
+    a1) run a1 120 0 1 2 3 4 5 ;;
+    spotmicro) run spotmicro 150 0 1 2 3 4 5 ;;
+    b1) run b1 150 0 1 2 ;;
+    jueying_pro) run jueying_pro 200 0 1 2 ;;
+    *) echo "fig5.sh: no recipe for robot '$robot' (a1, spotmicro, b1, jueying_pro)" >&2; exit 2 ;;
+  esac
+done
