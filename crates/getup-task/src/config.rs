@@ -123,6 +123,12 @@ pub struct TaskConfig {
     /// little by drifting out (Spotmicro's bonus was 0.23 per step on all feet or not,
     /// docs/stance.md); this pays the test itself. 0: off.
     pub stance_reward: f64,
+    /// Beyond the paper: this much times the square of the share of feet on the ground on every
+    /// step that passes IV.E's success test, whatever the posture (a tripod earns 56 %). The
+    /// stance bonus multiplies the same share by the closeness to the standing posture, which
+    /// is near zero for a robot standing far from it, so there it gives no pull to put the
+    /// last foot down (B1, docs/stance.md, sessions 20-25). 0: off.
+    pub feet_down_reward: f64,
     /// Beyond the paper: a penalty for joint speeds near and past the motors' velocity limits,
     /// this much times the sum over joints of ((peak |qdot| / velocity_limit - 0.8) / 0.2)^2 for
     /// the speeds above 80 % of the limit, the peak taken over the step's physics steps (1 per
@@ -195,6 +201,7 @@ impl Default for TaskConfig {
             stand_still_reward: 0.0,
             posture_reward: 0.0,
             stance_reward: 0.0,
+            feet_down_reward: 0.0,
             overspeed_penalty: 0.0,
             success_hold_seconds: 0.0,
             balance_reflex: true,
@@ -307,6 +314,7 @@ impl TaskConfig {
             ("stand_still_reward", self.stand_still_reward),
             ("posture_reward", self.posture_reward),
             ("stance_reward", self.stance_reward),
+            ("feet_down_reward", self.feet_down_reward),
             ("overspeed_penalty", self.overspeed_penalty),
             ("success_hold_seconds", self.success_hold_seconds),
         ] {

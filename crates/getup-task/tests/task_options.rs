@@ -1,6 +1,6 @@
 //! The task options beyond the paper that the humanoid and stance runs measure
 //! (docs/humanoids.md, docs/stance.md): the stand-still reward, the success-hold termination,
-//! the posture reward, the stance reward, the stance ramp, the overspeed penalty, and the settings that were removed.
+//! the posture reward, the stance reward, the feet-down reward, the stance ramp, the overspeed penalty, and the settings that were removed.
 
 mod common;
 use common::a1;
@@ -149,6 +149,39 @@ fn the_stance_reward_is_paid_while_the_stance_holds_and_not_with_a_joint_out() {
     assert_eq!(*paid_out.last().unwrap(), 0.0, "{paid_out:?}");
     // Lying on its back: nothing.
     assert_eq!(paid_lying_on_its_back(cfg, "stance"), 0.0);
+}
+
+#[test]
+fn the_feet_down_reward_pays_every_foot_down_and_less_with_a_foot_up() {
+    let cfg = TaskConfig {
+        feet_down_reward: 0.4,
+        ..TaskConfig::default()
+    };
+    let term = |e: &FallRecovery| reward_term(e, "feet_down");
+    let (mut e, mut obs) = standing(cfg.clone());
+    let still = e.hold_action();
+    for _ in 0..10 {
+        assert!(e.step(&still, &mut obs).success);
+    }
+    assert_eq!(term(&e), 0.4);
+    // The front-right leg folded up (thigh and calf targets at opposite range ends), the robot
+    // still standing by IV.E on the other three: (3/4)^2 of the weight.
+    let mut leg_up = still.clone();
+    leg_up[1] = 1.0;
+    leg_up[2] = -1.0;
+    let mut three_legged = Vec::new();
+    for _ in 0..8 {
+        if e.step(&leg_up, &mut obs).success {
+            three_legged.push(term(&e));
+        }
+    }
+    assert!(
+        three_legged
+            .iter()
+            .any(|&p| (p - 0.4 * 0.5625).abs() < 1e-9),
+        "{three_legged:?}"
+    );
+    assert_eq!(paid_lying_on_its_back(cfg, "feet_down"), 0.0);
 }
 
 #[test]

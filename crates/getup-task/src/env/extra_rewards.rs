@@ -1,6 +1,6 @@
 //! The reward terms getup adds beside Table IV's, each off unless its `[task]` weight is set:
-//! the stand-still reward, the overspeed penalty, the posture reward, the stance reward and the
-//! success bonus (`TaskConfig`'s fields of those names).
+//! the stand-still reward, the overspeed penalty, the posture reward, the stance reward, the
+//! feet-down reward and the success bonus (`TaskConfig`'s fields of those names).
 
 use super::{FallRecovery, Status};
 use crate::config::SuccessTest;
@@ -80,6 +80,14 @@ impl FallRecovery {
                 0.0
             };
             self.last_reward.add("stance", paid);
+        }
+        if self.cfg.feet_down_reward > 0.0 {
+            let paid = if status.success {
+                self.cfg.feet_down_reward * stance.feet_down * stance.feet_down
+            } else {
+                0.0
+            };
+            self.last_reward.add("feet_down", paid);
         }
         if self.cfg.success_bonus > 0.0 {
             let earned = match (status.success, self.cfg.success_bonus_test) {
