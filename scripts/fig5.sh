@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Fig. 5A-D at the paper's scale (issue 27): KSI against RSI with each quadruped's recipe as
 # shipped, 6 seeds for A1 and Spotmicro, 3 for B1 and Jueying Pro, 10 seeded falls per policy.
-# About 11 core-hours on this machine; rerun the script to go on where it stopped,
-# and `--jobs 2` keeps both cores busy. Outputs: runs/fig5/<robot>/{curves.png, summary.csv,
-# success.csv, comparison.md}. runs/ may not outlive a session, so after each seed the finished
-# runs' curve and best/ are kept for git in results/fig5/<robot>/ (scripts/keep-runs.sh) and
+# About 11 core-hours on this machine (a little more: a seed's KSI and RSI runs go side by
+# side, one core idle while the slower finishes); rerun the script to go on where it stopped.
+# runs/fig5/<robot>/ holds the runs (its summary files are the last seed's only). runs/ may not
+# outlive a session, so after each seed the finished runs' curve and best/ are kept for git
+# in results/fig5/<robot>/ (scripts/keep-runs.sh) and
 # summarised there with the kept runs of earlier sessions (`--summary-only`): commit that folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."

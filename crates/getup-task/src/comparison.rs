@@ -92,7 +92,8 @@ pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
     }
     let (ea, eb) = (sa.std.powi(2) / sa.n as f64, sb.std.powi(2) / sb.n as f64);
     let se2 = ea + eb;
-    if se2 == 0.0 {
+    // Constant samples of non-integers leave rounding noise (1e-34 for [0.1; 3]), not spread.
+    if se2 <= f64::EPSILON * (sa.mean.powi(2) + sb.mean.powi(2)) {
         return None;
     }
     let diff = sa.mean - sb.mean;
@@ -195,7 +196,7 @@ pub fn comparison_markdown(groups: &[Group], common_episodes: usize) -> String {
         .collect();
     out += &format!(
         "\nMean +/- sample standard deviation over seeds; p: Welch's two-sided t-test against {} \
-         (bold below {SIGNIFICANCE}; - where a group has fewer than 2 seeds or neither has any \
+         (bold below {SIGNIFICANCE}; - where a group has fewer than 2 runs or neither has any \
          spread). Mean test return over the first {common_episodes} episodes \
          (every run's). Rates in %.",
         groups.first().map_or("-", |g| g.init.as_str())
@@ -242,6 +243,7 @@ mod tests {
         assert!(welch(&[1.0], &[2.0, 3.0]).is_none());
         assert!(welch(&[1.0, 1.0], &[1.0, 1.0]).is_none());
         assert!(welch(&[1.0, 1.0], &[0.0, 0.0]).is_none());
+        assert!(welch(&[0.1, 0.1, 0.1], &[0.3, 0.3, 0.3]).is_none());
         // One sample with spread is enough for a defined test.
         assert!(welch(&[1.0, 1.0], &[0.0, 0.5]).unwrap().p > 0.0);
         let s = spread(&[1.0, 2.0, 3.0]).unwrap();

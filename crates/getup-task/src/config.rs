@@ -124,7 +124,7 @@ pub struct TaskConfig {
     /// docs/stance.md); this pays the test itself. 0: off.
     pub stance_reward: f64,
     /// Beyond the paper: this much times the square of the share of feet on the ground on every
-    /// step that passes IV.E's success test, whatever the posture (a tripod earns 56 %). The
+    /// step that passes IV.E's success test, whatever the posture (a tripod earns 56 %, a humanoid on one foot 25 %). The
     /// stance bonus multiplies the same share by the closeness to the standing posture, which
     /// is near zero for a robot standing far from it, so there it gives no pull to put the
     /// last foot down (B1, docs/stance.md, sessions 20-25). 0: off.

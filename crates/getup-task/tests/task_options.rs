@@ -181,7 +181,14 @@ fn the_feet_down_reward_pays_every_foot_down_and_less_with_a_foot_up() {
             .any(|&p| (p - 0.4 * 0.5625).abs() < 1e-9),
         "{three_legged:?}"
     );
-    assert_eq!(paid_lying_on_its_back(cfg, "feet_down"), 0.0);
+    assert_eq!(paid_lying_on_its_back(cfg.clone(), "feet_down"), 0.0);
+    // Sitting: feet on the ground but the body too, so IV.E fails and nothing is paid.
+    let mut sitting = FallRecovery::new(a1(), cfg, InitMode::Posture("sitting".into())).unwrap();
+    sitting.reset(0, &mut obs);
+    let hold = sitting.hold_action();
+    assert!(!sitting.step(&hold, &mut obs).success);
+    assert!(sitting.stance_inputs().feet_down > 0.0);
+    assert_eq!(term(&sitting), 0.0);
 }
 
 #[test]
