@@ -5,8 +5,8 @@
 # side, one core idle while the slower finishes); rerun the script to go on where it stopped.
 # runs/fig5/<robot>/ holds the runs (its summary files are the last seed's only). runs/ may not
 # outlive a session, so after each seed the finished runs' curve and best/ are kept for git
-# in results/fig5/<robot>/ (scripts/keep-runs.sh) and
-# summarised there with the kept runs of earlier sessions (`--summary-only`): commit that folder.
+# in results/fig5/<robot>/ (scripts/keep-runs.sh) and summarised there with the kept runs of
+# earlier sessions (`--summary-only`): commit that folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 getup=${GETUP:-target/release/getup}

@@ -123,11 +123,12 @@ pub struct TaskConfig {
     /// little by drifting out (Spotmicro's bonus was 0.23 per step on all feet or not,
     /// docs/stance.md); this pays the test itself. 0: off.
     pub stance_reward: f64,
-    /// Beyond the paper: this much times the square of the share of feet on the ground on every
-    /// step that passes IV.E's success test, whatever the posture (a tripod earns 56 %, a humanoid on one foot 25 %). The
-    /// stance bonus multiplies the same share by the closeness to the standing posture, which
-    /// is near zero for a robot standing far from it, so there it gives no pull to put the
-    /// last foot down (B1, docs/stance.md, sessions 20-25). 0: off.
+    /// Beyond the paper: this much times the square of the share of feet on the ground
+    /// (`StanceInputs::feet_factor`: a tripod earns 56 %, a humanoid on one foot 25 %) on every
+    /// step that passes IV.E's success test, whatever the posture. The stance bonus multiplies
+    /// the same factor by the closeness to the standing posture, which is near zero for a robot
+    /// standing far from it, so there it gives no pull to put the last foot down (B1,
+    /// docs/stance.md, sessions 20-25). 0: off.
     pub feet_down_reward: f64,
     /// Beyond the paper: a penalty for joint speeds near and past the motors' velocity limits,
     /// this much times the sum over joints of ((peak |qdot| / velocity_limit - 0.8) / 0.2)^2 for

@@ -58,7 +58,12 @@ impl StanceInputs {
     /// What the stance bonus and the posture reward pay per unit of weight: the closeness to
     /// the posture times the square of the share of feet down (a tripod earns 56 %).
     pub fn stance_shape(&self, ramp_end: f64) -> f64 {
-        self.posture_closeness(ramp_end) * self.feet_down * self.feet_down
+        self.posture_closeness(ramp_end) * self.feet_factor()
+    }
+
+    /// The square of the share of feet down: a tripod 0.5625, a humanoid on one foot 0.25.
+    pub fn feet_factor(&self) -> f64 {
+        self.feet_down * self.feet_down
     }
 
     /// The measured joints' RBF alone times the square of the share of feet down: the stance
@@ -66,7 +71,7 @@ impl StanceInputs {
     /// runs 12-18). A humanoid standing with an arm held 0.7-1.3 rad out (Sigmaban, runs 18-19)
     /// earns little or nothing from the ramp; this keeps paying its stands.
     pub fn posture_shape(&self) -> f64 {
-        posture_rbf(self.joint_rms) * self.feet_down * self.feet_down
+        posture_rbf(self.joint_rms) * self.feet_factor()
     }
 
     /// 1 while the joint furthest from standing is within the stance test's tolerance, falling

@@ -1,6 +1,7 @@
 //! The task options beyond the paper that the humanoid and stance runs measure
 //! (docs/humanoids.md, docs/stance.md): the stand-still reward, the success-hold termination,
-//! the posture reward, the stance reward, the feet-down reward, the stance ramp, the overspeed penalty, and the settings that were removed.
+//! the posture reward, the stance reward, the feet-down reward, the stance ramp, the overspeed
+//! penalty, and the settings that were removed.
 
 mod common;
 use common::a1;
@@ -183,10 +184,8 @@ fn the_feet_down_reward_pays_every_foot_down_and_less_with_a_foot_up() {
     );
     assert_eq!(paid_lying_on_its_back(cfg.clone(), "feet_down"), 0.0);
     // Sitting: feet on the ground but the body too, so IV.E fails and nothing is paid.
-    let mut sitting = FallRecovery::new(a1(), cfg, InitMode::Posture("sitting".into())).unwrap();
-    sitting.reset(0, &mut obs);
-    let hold = sitting.hold_action();
-    assert!(!sitting.step(&hold, &mut obs).success);
+    let (sitting, success) = held_one_step(cfg, "sitting");
+    assert!(!success);
     assert!(sitting.stance_inputs().feet_down > 0.0);
     assert_eq!(term(&sitting), 0.0);
 }
@@ -293,12 +292,17 @@ fn the_overspeed_penalty_counts_speeds_near_the_limit_only() {
 
 /// The reward term `name` paid on a step of A1 lying on its back, holding its posture.
 fn paid_lying_on_its_back(cfg: TaskConfig, name: &str) -> f64 {
-    let mut lying = FallRecovery::new(a1(), cfg, InitMode::Posture("supine".into())).unwrap();
-    let mut obs = vec![0.0f32; lying.obs_dim()];
-    lying.reset(0, &mut obs);
-    let hold = lying.hold_action();
-    lying.step(&hold, &mut obs);
-    reward_term(&lying, name)
+    reward_term(&held_one_step(cfg, "supine").0, name)
+}
+
+/// A1 started in `posture` and held there for one step; whether that step passed IV.E.
+fn held_one_step(cfg: TaskConfig, posture: &str) -> (FallRecovery, bool) {
+    let mut e = FallRecovery::new(a1(), cfg, InitMode::Posture(posture.into())).unwrap();
+    let mut obs = vec![0.0f32; e.obs_dim()];
+    e.reset(0, &mut obs);
+    let hold = e.hold_action();
+    let success = e.step(&hold, &mut obs).success;
+    (e, success)
 }
 
 /// The named term of the last step's reward.

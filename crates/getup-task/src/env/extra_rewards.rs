@@ -83,7 +83,7 @@ impl FallRecovery {
         }
         if self.cfg.feet_down_reward > 0.0 {
             let paid = if status.success {
-                self.cfg.feet_down_reward * stance.feet_down * stance.feet_down
+                self.cfg.feet_down_reward * stance.feet_factor()
             } else {
                 0.0
             };
