@@ -278,7 +278,8 @@ pub(crate) struct TrainArgs {
     #[arg(long, value_parser = numbers::positive)]
     pub(crate) minutes: Option<f64>,
     /// Continue the run in --out from its last checkpoint (its config.toml is used; with --config,
-    /// that file's task, init and validation settings from the next episode on).
+    /// that file's task, init and validation settings, and of [sac] entropy.target_per_dim and
+    /// smoothing, from the next episode on).
     #[arg(long, conflicts_with = "restart")]
     pub(crate) resume: bool,
     /// Delete the run in --out (config, curve, policies, checkpoint) and start it again.

@@ -78,19 +78,43 @@ pub fn read_run_config(path: &Path) -> Result<TrainConfig> {
 /// Settings a resumed run may not change: the learner's saved state was built for them.
 const FIXED_ON_RESUME: [&str; 4] = ["robot", "seed", "learner", "sac"];
 
+/// The `[sac]` settings a resumed run may change all the same: weights of the losses, read at
+/// every update, that no saved state depends on (a second stage with more exploration, say).
+const SAC_CHANGEABLE_ON_RESUME: [&[&str]; 2] = [&["entropy", "target_per_dim"], &["smoothing"]];
+
+/// `table` without the keys of `SAC_CHANGEABLE_ON_RESUME` (under `sac`), to compare the rest.
+fn without_changeable(mut table: toml::Table) -> toml::Table {
+    if let Some(toml::Value::Table(sac)) = table.get_mut("sac") {
+        for path in SAC_CHANGEABLE_ON_RESUME {
+            let (last, parents) = path.split_last().expect("a key path");
+            let mut at = Some(&mut *sac);
+            for key in parents {
+                at = at
+                    .and_then(|t| t.get_mut(*key))
+                    .and_then(|v| v.as_table_mut());
+            }
+            if let Some(t) = at {
+                t.remove(*last);
+            }
+        }
+    }
+    table
+}
+
 /// The run's settings with `changes` (a TOML file, as `--config` takes) laid over them, for a
 /// resumed run that goes on with other settings; refuses a change the checkpoint cannot follow.
 pub fn changed_config(run: &TrainConfig, changes: &Path) -> Result<TrainConfig> {
     let changed = crate::config_over(run.clone(), changes)?;
     let (before, after) = (
-        toml::Table::try_from(run)?,
-        toml::Table::try_from(&changed)?,
+        without_changeable(toml::Table::try_from(run)?),
+        without_changeable(toml::Table::try_from(&changed)?),
     );
     for key in FIXED_ON_RESUME {
         if before.get(key) != after.get(key) {
             bail!(
                 "{}: `{key}` cannot change when a run resumes (its checkpoint was made for it); \
-                 only the task, init and validation settings can",
+                 only the task, init and validation settings can, and of [sac] \
+                 entropy.target_per_dim and smoothing",
                 changes.display()
             );
         }
@@ -162,5 +186,32 @@ mod tests {
         let mut a1 = cfg.clone();
         a1.robot = "a1".into();
         assert!(!same_task(&old, &a1));
+    }
+
+    #[test]
+    fn a_resume_may_change_the_entropy_target_and_smoothing_but_no_other_sac_setting() {
+        let run = crate::settings::code_defaults("a1", InitMode::Ksi, 0, false);
+        let file =
+            std::env::temp_dir().join(format!("getup-resume-sac-{}.toml", std::process::id()));
+        let changed = |text: &str| {
+            std::fs::write(&file, text).unwrap();
+            changed_config(&run, &file)
+        };
+        let more =
+            changed("[sac]\nsmoothing = 0.01\n[sac.entropy]\ntarget_per_dim = 0.0\n").unwrap();
+        assert_eq!(more.sac.smoothing, 0.01);
+        assert!(matches!(
+            more.sac.entropy,
+            getup_rl::Entropy::Auto { target_per_dim, .. } if target_per_dim == 0.0
+        ));
+        for fixed in [
+            "[sac]\nhidden = [32, 32]\n",
+            "[sac.entropy]\ninitial_alpha = 0.5\n",
+            "[learner]\nnum_envs = 3\n",
+        ] {
+            let err = changed(fixed).unwrap_err().to_string();
+            assert!(err.contains("cannot change"), "{fixed}: {err}");
+        }
+        std::fs::remove_file(&file).ok();
     }
 }
