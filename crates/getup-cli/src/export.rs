@@ -207,7 +207,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             units: units.into(),
             meaning,
         };
-    let observation = vec![
+    let mut observation = vec![
         component(
             "gravity",
             l.gravity,
@@ -264,6 +264,18 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             ),
         ),
     ];
+    if let Some(start) = l.pd_targets {
+        observation.push(component(
+            getup_deploy::description::PD_TARGETS,
+            start,
+            n,
+            "joint",
+            "rad",
+            "the PD targets the joints track at this instant, in joint order: the action \
+             filter's output (before any balance reflex), not passed through the state filter"
+                .into(),
+        ));
+    }
     let filter = |order, cutoff_hz| Filter {
         kind: "butterworth low-pass (bilinear transform, pre-warped: -3 dB at the cut-off)".into(),
         order,

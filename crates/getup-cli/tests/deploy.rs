@@ -431,3 +431,94 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
     older_with_reflex.format = 1;
     assert!(refused(&older_with_reflex).contains("format-1"));
 }
+
+/// A policy trained with `[task] observe_pd_targets` exports the `pd_targets` component, and
+/// the controller, reading sensors alone, fills it as getup's environment does at every policy
+/// step of seeded falls (the MuJoCo world stepped by getup, the controller fed its readings).
+#[test]
+fn the_observed_pd_targets_reach_the_controller_as_getup_observes_them() {
+    let config = r#"robot = "a1"
+init = "rsi"
+seed = 0
+samples_per_episode = 100
+[task]
+observe_pd_targets = true
+[learner]
+num_envs = 2
+warmup_steps = 100
+updates_per_step = 0.05
+[sac]
+hidden = [16, 16]
+batch_size = 16
+replay_capacity = 2000
+"#;
+    let (run, cfg) = common::scratch_run("deploy-pd-targets", config);
+    let r = run.to_str().unwrap();
+    getup_ok(&[
+        "train",
+        "--out",
+        r,
+        "--config",
+        cfg.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ]);
+    let out = run.with_extension("export");
+    std::fs::remove_dir_all(&out).ok();
+    let policy = run.join("policy");
+    getup_ok(&[
+        "export",
+        "--policy",
+        policy.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let desc = Description::load(&out.join("policy.yaml")).unwrap();
+    let component = desc
+        .component(getup_deploy::description::PD_TARGETS)
+        .expect("the exported observation has the PD targets");
+    assert_eq!((component.start, component.size), (45, 12));
+    assert_eq!(desc.observation_size(), 57);
+
+    let meta = getup_rl::checkpoint::read_meta(&policy).unwrap();
+    let trained = getup_task::protocol::TrainedTask::from_header(&meta.task).unwrap();
+    assert!(trained.task.observe_pd_targets);
+    let task = getup_task::protocol::eval_task(&trained.task, &InitMode::Rsi);
+    let mut env = FallRecovery::new(robot(&A1), task, InitMode::Rsi).unwrap();
+    let l = env.layout();
+    let mut c = Controller::load(&out).unwrap();
+    let mut obs = vec![0.0f32; env.obs_dim()];
+    let (mut compared, mut worst_joints) = (0, 0.0f32);
+    for seed in 0..2 {
+        env.reset(seed, &mut obs);
+        let hold = env.pd_targets().to_vec();
+        c.reset(&Reading::of(env.world()).sensors(), Some(&hold));
+        // The first PD period: the controller acts on the reset's reading.
+        c.step(&Reading::of(env.world()).sensors());
+        for _ in 0..40 {
+            assert_eq!(
+                c.observation()[45..],
+                obs[45..],
+                "the controller's PD targets differ from getup's"
+            );
+            let joints = l.joint_positions..l.joint_velocities;
+            for (a, b) in c.observation()[joints.clone()].iter().zip(&obs[joints]) {
+                worst_joints = worst_joints.max((a - b).abs());
+            }
+            compared += 1;
+            let action = c.action().to_vec();
+            env.step_with(&action, &mut obs, |w| {
+                c.step(&Reading::of(w).sensors());
+            });
+        }
+    }
+    assert_eq!(compared, 80);
+    assert!(
+        worst_joints < 1e-5,
+        "the joint angles differ by {worst_joints}"
+    );
+    for p in [&run, &out] {
+        std::fs::remove_dir_all(p).ok();
+    }
+    std::fs::remove_file(&cfg).ok();
+}

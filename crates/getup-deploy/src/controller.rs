@@ -81,6 +81,8 @@ struct Starts {
     joint_positions: usize,
     joint_velocities: usize,
     extremities: usize,
+    /// Where the PD targets go (`pd_targets`, format 3), if observed.
+    pd_targets: Option<usize>,
 }
 
 impl Controller {
@@ -120,7 +122,12 @@ impl Controller {
             joint_positions: at("joint_positions"),
             joint_velocities: at("joint_velocities"),
             extremities: at("extremities"),
+            pd_targets: desc
+                .component(crate::description::PD_TARGETS)
+                .map(|c| c.start),
         };
+        // The state filter runs over Table I's parts alone; the PD targets go in as they are.
+        let filtered_len = starts.pd_targets.unwrap_or(obs);
         let (s, a) = (&desc.state_filter, &desc.action_filter);
         Ok(Controller {
             starts,
@@ -129,10 +136,10 @@ impl Controller {
             shifted: Vec::with_capacity(n),
             balance_input: None,
             balanced: vec![0.0; n],
-            state_filter: Butterworth::new(s.order, s.cutoff_hz, s.rate_hz, obs),
+            state_filter: Butterworth::new(s.order, s.cutoff_hz, s.rate_hz, filtered_len),
             action_filter: Butterworth::new(a.order, a.cutoff_hz, a.rate_hz, n),
-            raw: vec![0.0; obs],
-            filtered: vec![0.0; obs],
+            raw: vec![0.0; filtered_len],
+            filtered: vec![0.0; filtered_len],
             obs: vec![0.0; obs],
             action: vec![0.0; n],
             commanded: vec![0.0; n],
@@ -168,6 +175,7 @@ impl Controller {
             joint_positions: q,
             joint_velocities: dq,
             extremities: e,
+            ..
         } = self.starts;
         let r = quat_to_mat(&s.base_orientation);
         let n = d.joints.len();
@@ -256,6 +264,7 @@ impl Controller {
         let hold = targets.unwrap_or(s.joint_positions);
         self.commanded.copy_from_slice(&hold[..n]);
         self.action_filter.reset(&self.commanded);
+        self.targets.copy_from_slice(&self.commanded);
         self.balance_input = self.balance_input_of(s);
         self.tick = 0;
     }
@@ -274,6 +283,12 @@ impl Controller {
         if self.tick.is_multiple_of(self.desc.substeps()) {
             for (o, &v) in self.obs.iter_mut().zip(&self.filtered) {
                 *o = v as f32;
+            }
+            if let Some(at) = self.starts.pd_targets {
+                // The targets the joints track now: the last period's filter output.
+                for (o, &t) in self.obs[at..].iter_mut().zip(&self.targets) {
+                    *o = t as f32;
+                }
             }
             self.action = self.policy.act(&self.obs);
             for ((c, m), &a) in self.commanded.iter_mut().zip(&self.maps).zip(&self.action) {

@@ -4,8 +4,12 @@
 use serde::{Deserialize, Serialize};
 
 /// The file format's version, raised on any change a reader must know of. Format 2 added the
-/// links' masses and the balance reflex; a format-1 file still reads (it has neither).
-pub const FORMAT: u32 = 2;
+/// links' masses and the balance reflex; format 3 the observed PD targets (`pd_targets`); an
+/// older file still reads (it has none of them).
+pub const FORMAT: u32 = 3;
+
+/// The optional observation component of the PD targets (format 3).
+pub const PD_TARGETS: &str = "pd_targets";
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -265,6 +269,40 @@ impl Description {
                 }
                 None => return Err(format!("observation: no component `{name}`")),
             }
+        }
+        if let Some(c) = self.component(PD_TARGETS) {
+            if self.format < 3 {
+                return Err(format!(
+                    "observation: a format-{} file has no `{PD_TARGETS}` (it came in format 3)",
+                    self.format
+                ));
+            }
+            if c.size != n {
+                return Err(format!(
+                    "observation: `{PD_TARGETS}` has size {} (expected {n}, one per joint)",
+                    c.size
+                ));
+            }
+        }
+        let known = [
+            "gravity",
+            "angular_velocity",
+            "linear_velocity",
+            "joint_positions",
+            "joint_velocities",
+            "extremities",
+            PD_TARGETS,
+        ];
+        if let Some(c) = self
+            .observation
+            .iter()
+            .find(|c| !known.contains(&c.name.as_str()))
+        {
+            return Err(format!(
+                "observation: unknown component `{}` (this getup-deploy knows {})",
+                c.name,
+                known.join(", ")
+            ));
         }
         for (i, l) in self.kinematics.links.iter().enumerate() {
             if l.parent.is_some_and(|p| p >= i) {

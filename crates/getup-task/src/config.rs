@@ -145,6 +145,11 @@ pub struct TaskConfig {
     /// Beyond the paper: use the robot spec's `[balance]` reflex if it has one (see
     /// `getup_sim::spec::BalanceSpec`). Off replays runs made before the reflex existed.
     pub balance_reflex: bool,
+    /// Beyond the paper: the observation ends with the PD targets the joints track (the 5 Hz
+    /// action filter's output, rad, unfiltered by the state filter), so the policy sees the
+    /// filter's state that Table I leaves out (legged_gym observes its last action for the same
+    /// reason). Off by default: Table I's observation.
+    pub observe_pd_targets: bool,
     /// How the PD loop limits torques: "torque-speed" (default: each actuator's torque-speed
     /// line from the robot spec, so no joint is driven past its no-load speed) or "clip" (the
     /// torque limit at any speed, as getup did before; policies trained so say it).
@@ -206,6 +211,7 @@ impl Default for TaskConfig {
             overspeed_penalty: 0.0,
             success_hold_seconds: 0.0,
             balance_reflex: true,
+            observe_pd_targets: false,
             motor_model: MotorModel::TorqueSpeed,
             randomize: Randomize::default(),
             assist: Assist::default(),

@@ -219,7 +219,7 @@ impl Randomize {
                 layout.extremities,
                 n.joint_velocities,
             ),
-            (layout.extremities, layout.len, n.extremities),
+            (layout.extremities, layout.table_one_end(), n.extremities),
         ];
         for (from, to, std) in parts {
             if std > 0.0 {

@@ -314,3 +314,67 @@ fn reward_term(e: &FallRecovery, name: &str) -> f64 {
         .unwrap_or_else(|| panic!("a `{name}` reward term"))
         .1
 }
+
+/// `observe_pd_targets` appends the PD targets, as they are, to Table I's observation, which
+/// stays as it was (the same physics, the same filtered parts), and observation noise leaves
+/// them exact.
+#[test]
+fn the_observed_pd_targets_follow_table_one_and_are_the_targets_tracked() {
+    let on = TaskConfig {
+        observe_pd_targets: true,
+        ..TaskConfig::default()
+    };
+    let mut plain = FallRecovery::new(a1(), TaskConfig::default(), InitMode::Rsi).unwrap();
+    let mut with = FallRecovery::new(a1(), on.clone(), InitMode::Rsi).unwrap();
+    let n = with.act_dim();
+    assert_eq!(plain.obs_dim(), 45);
+    assert_eq!(with.obs_dim(), 45 + n);
+    let l = with.layout();
+    assert_eq!((l.pd_targets, l.table_one_end()), (Some(45), 45));
+    assert_eq!(plain.layout().pd_targets, None);
+    let (mut a, mut b) = (vec![0.0f32; 45], vec![0.0f32; 45 + n]);
+    plain.reset(3, &mut a);
+    with.reset(3, &mut b);
+    let targets = |e: &FallRecovery| e.pd_targets().iter().map(|&t| t as f32).collect::<Vec<_>>();
+    assert_eq!(&b[..45], &a[..]);
+    assert_eq!(
+        b[45..],
+        targets(&with)[..],
+        "at the start: the targets holding the fall"
+    );
+    let mut moved = false;
+    for k in 0..30 {
+        let action: Vec<f32> = (0..n).map(|j| ((k + j) as f32 * 0.7).sin() * 0.8).collect();
+        let before = b[45..].to_vec();
+        plain.step(&action, &mut a);
+        with.step(&action, &mut b);
+        assert_eq!(&b[..45], &a[..], "step {k}: Table I's part differs");
+        assert_eq!(b[45..], targets(&with)[..], "step {k}");
+        moved |= before != b[45..];
+    }
+    assert!(moved, "the targets never moved");
+
+    let noisy_cfg = TaskConfig {
+        randomize: getup_task::randomize::Randomize {
+            observation_noise: getup_task::randomize::ObservationNoise {
+                extremities: 0.05,
+                joint_positions: 0.05,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ..on.clone()
+    };
+    let mut noisy = FallRecovery::new(a1(), noisy_cfg, InitMode::Rsi).unwrap();
+    let mut fresh = FallRecovery::new(a1(), on, InitMode::Rsi).unwrap();
+    let (mut c, mut d) = (vec![0.0f32; 45 + n], vec![0.0f32; 45 + n]);
+    noisy.reset(3, &mut c);
+    fresh.reset(3, &mut d);
+    let ends = l.extremities..45;
+    assert!(
+        c[ends.clone()].iter().zip(&d[ends]).any(|(x, y)| x != y),
+        "the extremities' noise did not reach the observation"
+    );
+    assert_eq!(c[45..], d[45..], "noise reached the targets");
+    assert_eq!(c[45..], targets(&noisy)[..]);
+}

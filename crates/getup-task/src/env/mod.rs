@@ -4,7 +4,8 @@
 //! 10 Hz) at the PD rate:
 //!   gravity direction (3) | base angular velocity (3) | base linear velocity (3) |
 //!   joint positions (n) | joint velocities (n) | extremity positions (3 per site: 12)
-//! -> 45 for a 12-DoF quadruped.
+//! -> 45 for a 12-DoF quadruped; with `[task] observe_pd_targets` (off by default), the PD
+//! targets (n, unfiltered) after them.
 //!
 //! Action: a = tanh(u) in (-1, 1) per joint, mapped linearly onto the joint's action range as a
 //! target angle; held for one policy period (25 Hz) and low-passed (1st-order Butterworth, 5 Hz)
@@ -74,12 +75,17 @@ pub struct ObsLayout {
     pub joint_positions: usize,
     pub joint_velocities: usize,
     pub extremities: usize,
+    /// The PD targets (`TaskConfig::observe_pd_targets`), after Table I's parts; None: off.
+    pub pd_targets: Option<usize>,
     pub len: usize,
 }
 
 impl ObsLayout {
-    pub fn of(robot: &Robot) -> ObsLayout {
+    /// Table I's layout, with the PD targets after it where `cfg` observes them.
+    pub fn of(robot: &Robot, cfg: &TaskConfig) -> ObsLayout {
         let n = robot.dof();
+        let table_one = observation_size(robot);
+        let pd_targets = cfg.observe_pd_targets.then_some(table_one);
         ObsLayout {
             gravity: 0,
             angular_velocity: 3,
@@ -87,8 +93,14 @@ impl ObsLayout {
             joint_positions: 9,
             joint_velocities: 9 + n,
             extremities: 9 + 2 * n,
-            len: observation_size(robot),
+            pd_targets,
+            len: table_one + if pd_targets.is_some() { n } else { 0 },
         }
+    }
+
+    /// Where the extremities' part, Table I's last, ends.
+    pub fn table_one_end(&self) -> usize {
+        self.pd_targets.unwrap_or(self.len)
     }
 }
 
@@ -203,7 +215,7 @@ impl FallRecovery {
     pub fn new(robot: Arc<Robot>, cfg: TaskConfig, init: InitMode) -> Result<FallRecovery, String> {
         cfg.check()?;
         init.check(&robot.spec)?;
-        let layout = ObsLayout::of(&robot);
+        let layout = ObsLayout::of(&robot, &cfg);
         let n = robot.dof();
         // "" is how a TOML file says none (the paper's map; configs/paper.toml).
         let center_posture = cfg.action_center_posture.as_ref().filter(|n| !n.is_empty());
@@ -277,7 +289,7 @@ impl FallRecovery {
                 cfg.state_filter_order,
                 cfg.state_filter_hz,
                 cfg.pd_hz,
-                layout.len,
+                layout.table_one_end(),
             ),
             action_filter: Butterworth::new(
                 cfg.action_filter_order,
@@ -285,8 +297,8 @@ impl FallRecovery {
                 cfg.pd_hz,
                 n,
             ),
-            raw: vec![0.0; layout.len],
-            filtered: vec![0.0; layout.len],
+            raw: vec![0.0; layout.table_one_end()],
+            filtered: vec![0.0; layout.table_one_end()],
             commanded: vec![0.0; n],
             targets: vec![0.0; n],
             steps: 0,
@@ -525,9 +537,7 @@ impl FallRecovery {
             0
         };
         self.add_extra_terms(action, &status, &stance);
-        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
-            *o = v as f32;
-        }
+        self.write_observation(obs);
         self.cfg
             .randomize
             .add_noise(&self.layout, &mut self.noise_rng, obs);

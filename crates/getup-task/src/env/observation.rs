@@ -24,6 +24,19 @@ impl FallRecovery {
         }
     }
 
+    /// Writes the policy's observation (before noise): the filtered Table I parts, then the PD
+    /// targets where observed, as they are (the controller knows them exactly).
+    pub(super) fn write_observation(&self, obs: &mut [f32]) {
+        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
+            *o = v as f32;
+        }
+        if let Some(at) = self.layout.pd_targets {
+            for (o, &t) in obs[at..].iter_mut().zip(&self.targets) {
+                *o = t as f32;
+            }
+        }
+    }
+
     /// Success of IV.E, on the true state: only feet touch the ground (and at least one does),
     /// |roll| and |pitch| below the tilt limit, base above the robot's success height.
     pub fn status(&self) -> Status {

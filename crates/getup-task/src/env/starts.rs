@@ -205,9 +205,7 @@ impl FallRecovery {
         self.success_streak = 0;
         self.speed_ratios.iter_mut().for_each(|r| *r = 0.0);
         self.last_reward = RewardTerms::default();
-        for (o, &v) in obs.iter_mut().zip(&self.filtered) {
-            *o = v as f32;
-        }
+        self.write_observation(obs);
         self.cfg
             .randomize
             .add_noise(&self.layout, &mut self.noise_rng, obs);
