@@ -517,6 +517,28 @@ replay_capacity = 2000
         worst_joints < 1e-5,
         "the joint angles differ by {worst_joints}"
     );
+
+    // A description the controller would misread is refused, by its field.
+    let refused = |d: &Description| {
+        let bad = out.join("bad.yaml");
+        std::fs::write(&bad, d.to_yaml()).unwrap();
+        Description::load(&bad).unwrap_err().to_string()
+    };
+    let mut older = desc.clone();
+    older.format = 2;
+    assert!(refused(&older).contains("came in format 3"));
+    let mut renamed = desc.clone();
+    renamed.observation.last_mut().unwrap().name = "last_action".into();
+    assert!(refused(&renamed).contains("unknown component `last_action`"));
+    let mut first = desc.clone();
+    let targets = first.observation.pop().unwrap();
+    first.observation.insert(0, targets);
+    let mut at = 0;
+    for c in &mut first.observation {
+        c.start = at;
+        at += c.size;
+    }
+    assert!(refused(&first).contains("must be the last component"));
     for p in [&run, &out] {
         std::fs::remove_dir_all(p).ok();
     }

@@ -283,6 +283,12 @@ impl Description {
                     c.size
                 ));
             }
+            // The controller's state filter runs over what comes before it.
+            if c.start + c.size != self.observation_size() {
+                return Err(format!(
+                    "observation: `{PD_TARGETS}` must be the last component"
+                ));
+            }
         }
         let known = [
             "gravity",
