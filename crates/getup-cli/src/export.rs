@@ -284,13 +284,15 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
         start: "at rest at its first input (its output equals it)".into(),
     };
     Ok(Description {
-        format: FORMAT,
+        // The oldest format that holds it, so older readers still take what they can run.
+        format: if l.pd_targets.is_some() { FORMAT } else { 2 },
         robot: robot.name().to_string(),
         getup_version: env!("CARGO_PKG_VERSION").into(),
         network: Network {
             file: ONNX_FILE.into(),
             input: format!(
-                "{}: float32 [batch, {}], the filtered observation, unnormalised",
+                "{}: float32 [batch, {}], the observation (its Table I parts filtered, \
+                 pd_targets as they are), unnormalised",
                 getup_deploy::onnx::INPUT,
                 l.len
             ),

@@ -109,6 +109,13 @@ pub fn changed_config(run: &TrainConfig, changes: &Path) -> Result<TrainConfig> 
         without_changeable(toml::Table::try_from(run)?),
         without_changeable(toml::Table::try_from(&changed)?),
     );
+    if run.task.observe_pd_targets != changed.task.observe_pd_targets {
+        bail!(
+            "{}: `task.observe_pd_targets` cannot change when a run resumes (it changes the \
+             observation's size, which the checkpoint's networks were built for)",
+            changes.display()
+        );
+    }
     for key in FIXED_ON_RESUME {
         if before.get(key) != after.get(key) {
             bail!(
@@ -204,6 +211,13 @@ mod tests {
             more.sac.entropy,
             getup_rl::Entropy::Auto { target_per_dim, .. } if target_per_dim == 0.0
         ));
+        let err = changed("[task]\nobserve_pd_targets = true\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`task.observe_pd_targets` cannot change"),
+            "{err}"
+        );
         for fixed in [
             "[sac]\nhidden = [32, 32]\n",
             "[sac.entropy]\ninitial_alpha = 0.5\n",

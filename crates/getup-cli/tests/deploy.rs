@@ -384,7 +384,10 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
     let out = exported(&SIGMABAN, "format");
     let path = out.join("policy.yaml");
     let desc = Description::load(&path).unwrap();
-    assert_eq!(desc.format, getup_deploy::description::FORMAT);
+    assert_eq!(
+        desc.format, 2,
+        "without pd_targets: the format older readers take"
+    );
     let mut old = serde_json::to_value(&desc).unwrap();
     old["format"] = 1.into();
     old.as_object_mut().unwrap().remove("balance");
@@ -479,6 +482,7 @@ replay_capacity = 2000
         .expect("the exported observation has the PD targets");
     assert_eq!((component.start, component.size), (45, 12));
     assert_eq!(desc.observation_size(), 57);
+    assert_eq!(desc.format, getup_deploy::description::FORMAT);
 
     let meta = getup_rl::checkpoint::read_meta(&policy).unwrap();
     let trained = getup_task::protocol::TrainedTask::from_header(&meta.task).unwrap();

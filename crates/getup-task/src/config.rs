@@ -146,9 +146,10 @@ pub struct TaskConfig {
     /// `getup_sim::spec::BalanceSpec`). Off replays runs made before the reflex existed.
     pub balance_reflex: bool,
     /// Beyond the paper: the observation ends with the PD targets the joints track (the 5 Hz
-    /// action filter's output, rad, unfiltered by the state filter), so the policy sees the
-    /// filter's state that Table I leaves out (legged_gym observes its last action for the same
-    /// reason). Off by default: Table I's observation.
+    /// action filter's output, rad, unfiltered by the state filter), so the policy sees what
+    /// the filter is doing, which Table I leaves out (legged_gym observes its last action for
+    /// the same reason). Off by default: Table I's observation. A resumed run cannot change it
+    /// (its networks were built for the observation's size).
     pub observe_pd_targets: bool,
     /// How the PD loop limits torques: "torque-speed" (default: each actuator's torque-speed
     /// line from the robot spec, so no joint is driven past its no-load speed) or "clip" (the
