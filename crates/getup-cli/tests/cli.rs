@@ -1,7 +1,7 @@
 //! The `getup` binary end to end: listing robots, clear errors, a tiny training run that resumes.
 
 mod common;
-use common::{getup, getup_command, getup_ok, scratch_run};
+use common::{getup, getup_command, getup_ok, scratch_run, tiny_a1_config};
 use std::path::Path;
 
 #[test]
@@ -583,31 +583,6 @@ fn a_signal_stops_training_after_the_episode_with_its_checkpoint() {
     assert_eq!(rows(), n + 1);
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&cfg).ok();
-}
-
-/// An A1 run small enough for a test (2 envs, 100-sample episodes, tiny networks), checkpointed
-/// every `checkpoint_every` episodes.
-fn tiny_a1_config(checkpoint_every: usize) -> String {
-    format!(
-        r#"robot = "a1"
-init = "ksi"
-seed = 0
-samples_per_episode = 100
-checkpoint_every = {checkpoint_every}
-[task]
-# The code's defaults, not A1's recipe: these tests are about the run's mechanics.
-failed_start_replay = 0.0
-success_bonus = 0.0
-[learner]
-num_envs = 2
-warmup_steps = 100
-updates_per_step = 0.05
-[sac]
-hidden = [16, 16]
-batch_size = 16
-replay_capacity = 2000
-"#
-    )
 }
 
 #[test]

@@ -440,22 +440,11 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
 /// step of seeded falls (the MuJoCo world stepped by getup, the controller fed its readings).
 #[test]
 fn the_observed_pd_targets_reach_the_controller_as_getup_observes_them() {
-    let config = r#"robot = "a1"
-init = "rsi"
-seed = 0
-samples_per_episode = 100
-[task]
-observe_pd_targets = true
-[learner]
-num_envs = 2
-warmup_steps = 100
-updates_per_step = 0.05
-[sac]
-hidden = [16, 16]
-batch_size = 16
-replay_capacity = 2000
-"#;
-    let (run, cfg) = common::scratch_run("deploy-pd-targets", config);
+    let config = common::tiny_a1_config(5)
+        .replace("init = \"ksi\"", "init = \"rsi\"")
+        .replace("[task]\n", "[task]\nobserve_pd_targets = true\n");
+    assert!(config.contains("observe_pd_targets") && config.contains("rsi"));
+    let (run, cfg) = common::scratch_run("deploy-pd-targets", &config);
     let r = run.to_str().unwrap();
     getup_ok(&[
         "train",

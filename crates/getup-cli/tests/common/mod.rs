@@ -51,3 +51,29 @@ pub fn wait_for(what: impl Fn() -> bool, limit: std::time::Duration) -> bool {
     }
     false
 }
+
+/// An A1 run small enough for a test (2 envs, 100-sample episodes, tiny networks), checkpointed
+/// every `checkpoint_every` episodes.
+#[allow(dead_code)]
+pub fn tiny_a1_config(checkpoint_every: usize) -> String {
+    format!(
+        r#"robot = "a1"
+init = "ksi"
+seed = 0
+samples_per_episode = 100
+checkpoint_every = {checkpoint_every}
+[task]
+# The code's defaults, not A1's recipe: these tests are about the run's mechanics.
+failed_start_replay = 0.0
+success_bonus = 0.0
+[learner]
+num_envs = 2
+warmup_steps = 100
+updates_per_step = 0.05
+[sac]
+hidden = [16, 16]
+batch_size = 16
+replay_capacity = 2000
+"#
+    )
+}
