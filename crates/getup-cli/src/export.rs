@@ -3,8 +3,8 @@
 
 use anyhow::{Context, Result, bail};
 use getup_deploy::description::{
-    Balance, BalanceJoint, Component, Description, Extremity, FORMAT, Filter, Hinge, Joint,
-    Kinematics, Link, Network,
+    Balance, BalanceJoint, Component, Description, Extremity, Filter, Hinge, Joint, Kinematics,
+    Link, Network, PD_TARGETS_FORMAT,
 };
 use getup_deploy::{ActorNetwork, Dense};
 use getup_rl::Policy;
@@ -285,7 +285,11 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
     };
     Ok(Description {
         // The oldest format that holds it, so older readers still take what they can run.
-        format: if l.pd_targets.is_some() { FORMAT } else { 2 },
+        format: if l.pd_targets.is_some() {
+            PD_TARGETS_FORMAT
+        } else {
+            PD_TARGETS_FORMAT - 1
+        },
         robot: robot.name().to_string(),
         getup_version: env!("CARGO_PKG_VERSION").into(),
         network: Network {

@@ -8,8 +8,9 @@ use serde::{Deserialize, Serialize};
 /// older file still reads (it has none of them).
 pub const FORMAT: u32 = 3;
 
-/// The optional observation component of the PD targets (format 3).
+/// The optional observation component of the PD targets, and the format it came in.
 pub const PD_TARGETS: &str = "pd_targets";
+pub const PD_TARGETS_FORMAT: u32 = 3;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -251,14 +252,15 @@ impl Description {
             at += c.size;
         }
         let n = self.joints.len();
-        for (name, size) in [
+        let required = [
             ("gravity", 3),
             ("angular_velocity", 3),
             ("linear_velocity", 3),
             ("joint_positions", n),
             ("joint_velocities", n),
             ("extremities", 3 * self.kinematics.extremities.len()),
-        ] {
+        ];
+        for (name, size) in required {
             match self.component(name) {
                 Some(c) if c.size == size => {}
                 Some(c) => {
@@ -271,9 +273,10 @@ impl Description {
             }
         }
         if let Some(c) = self.component(PD_TARGETS) {
-            if self.format < 3 {
+            if self.format < PD_TARGETS_FORMAT {
                 return Err(format!(
-                    "observation: a format-{} file has no `{PD_TARGETS}` (it came in format 3)",
+                    "observation: a format-{} file has no `{PD_TARGETS}` (it came in format \
+                     {PD_TARGETS_FORMAT})",
                     self.format
                 ));
             }
@@ -290,15 +293,11 @@ impl Description {
                 ));
             }
         }
-        let known = [
-            "gravity",
-            "angular_velocity",
-            "linear_velocity",
-            "joint_positions",
-            "joint_velocities",
-            "extremities",
-            PD_TARGETS,
-        ];
+        let known: Vec<&str> = required
+            .iter()
+            .map(|(name, _)| *name)
+            .chain([PD_TARGETS])
+            .collect();
         if let Some(c) = self
             .observation
             .iter()

@@ -538,9 +538,6 @@ impl FallRecovery {
         };
         self.add_extra_terms(action, &status, &stance);
         self.write_observation(obs);
-        self.cfg
-            .randomize
-            .add_noise(&self.layout, &mut self.noise_rng, obs);
         let held = self
             .cfg
             .success_hold_steps()

@@ -24,9 +24,9 @@ impl FallRecovery {
         }
     }
 
-    /// Writes the policy's observation (before noise): the filtered Table I parts, then the PD
-    /// targets where observed, as they are (the controller knows them exactly).
-    pub(super) fn write_observation(&self, obs: &mut [f32]) {
+    /// Writes the policy's observation: the filtered Table I parts with their noise, then the
+    /// PD targets where observed, as they are (the controller knows them exactly).
+    pub(super) fn write_observation(&mut self, obs: &mut [f32]) {
         for (o, &v) in obs.iter_mut().zip(&self.filtered) {
             *o = v as f32;
         }
@@ -35,6 +35,9 @@ impl FallRecovery {
                 *o = t as f32;
             }
         }
+        self.cfg
+            .randomize
+            .add_noise(&self.layout, &mut self.noise_rng, obs);
     }
 
     /// Success of IV.E, on the true state: only feet touch the ground (and at least one does),

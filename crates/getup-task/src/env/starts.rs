@@ -206,9 +206,6 @@ impl FallRecovery {
         self.speed_ratios.iter_mut().for_each(|r| *r = 0.0);
         self.last_reward = RewardTerms::default();
         self.write_observation(obs);
-        self.cfg
-            .randomize
-            .add_noise(&self.layout, &mut self.noise_rng, obs);
     }
 
     /// Where the key posture `name` stands in the spec's list.
