@@ -1,5 +1,5 @@
 //! A policy carries its robot: training copies the robot folder (spec, model, any files beside
-//! them) into every policy folder it writes, so that a policy evaluates, renders and exports
+//! them but the training settings) into every policy folder it writes, so that a policy evaluates, renders and exports
 //! anywhere with nothing else, and an edit of the robot after training is noticed.
 
 use anyhow::{Context, Result, bail};
@@ -10,7 +10,9 @@ pub const ROBOT_COPY: &str = "robot";
 /// A robot folder larger than this is not copied (meshes belong beside the spec, not in it).
 const MAX_BYTES: u64 = 64 << 20;
 
-/// Every file under `dir`, relative to it, sorted.
+/// Every file of the robot folder `dir` (relative to it, sorted) but its training settings
+/// (`crate::settings::ROBOT_TRAIN_FILE`), which change how a policy is trained, not the robot
+/// it runs on.
 fn files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     let mut stack = vec![PathBuf::new()];
@@ -23,7 +25,7 @@ fn files(dir: &Path) -> Result<Vec<PathBuf>> {
             let name = rel.join(entry.file_name());
             if entry.file_type()?.is_dir() {
                 stack.push(name);
-            } else {
+            } else if name != Path::new(crate::settings::ROBOT_TRAIN_FILE) {
                 out.push(name);
             }
         }
@@ -105,4 +107,32 @@ pub fn robot_source(policy: &Path, named: &str) -> Result<String> {
         }
     }
     Ok(copy.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_robots_training_settings_are_not_part_of_the_robot_a_policy_carries() {
+        let dir = std::env::temp_dir().join(format!("getup-policy-robot-{}", std::process::id()));
+        let (robot, policy) = (dir.join("robot"), dir.join("policy"));
+        std::fs::create_dir_all(&robot).unwrap();
+        std::fs::write(robot.join("robot.toml"), "spec").unwrap();
+        std::fs::write(robot.join("model.xml"), "model").unwrap();
+        std::fs::write(robot.join(crate::settings::ROBOT_TRAIN_FILE), "[task]").unwrap();
+        copy_robot(&robot.join("robot.toml"), &policy).unwrap();
+        let copy = policy.join(ROBOT_COPY);
+        assert_eq!(
+            files(&copy).unwrap(),
+            [PathBuf::from("model.xml"), PathBuf::from("robot.toml")]
+        );
+        assert!(!copy.join(crate::settings::ROBOT_TRAIN_FILE).exists());
+        // Editing the training settings changes no robot; editing the model does.
+        std::fs::write(robot.join(crate::settings::ROBOT_TRAIN_FILE), "[sac]").unwrap();
+        assert!(differences(&copy, &robot).unwrap().is_empty());
+        std::fs::write(robot.join("model.xml"), "another model").unwrap();
+        assert_eq!(differences(&copy, &robot).unwrap(), ["model.xml changed"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -55,6 +55,12 @@ pub(crate) fn check(name: &str, postures: Option<&Path>) -> Result<()> {
         #[cfg(not(feature = "render"))]
         anyhow::bail!("--postures {}: this build has no renderer", out.display());
     }
+    // Training settings the folder ships are part of being ready to train: a bad one fails
+    // here, naming its file and field, not at the first `getup train`.
+    crate::default_train_config(name, None, 0, false)?;
+    if let Some(file) = crate::settings::robot_train_file(name)? {
+        println!("{}: valid training settings", file.display());
+    }
     let failed: Vec<_> = checks.iter().filter(|c| !c.passed).collect();
     if failed.is_empty() {
         println!("all {} checks passed", checks.len());

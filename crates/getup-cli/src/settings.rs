@@ -3,7 +3,7 @@
 
 use crate::args::TrainArgs;
 use crate::run_config;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use getup_task::{InitMode, TaskConfig};
 use std::path::Path;
 
@@ -52,8 +52,8 @@ impl Recipe {
 }
 
 /// The training settings `getup train --robot <robot>` uses without `--config`: the code's
-/// defaults ([`code_defaults`]) with the robot's [`Recipe`] laid over them; `init` None takes the
-/// recipe's.
+/// defaults ([`code_defaults`]) with the robot's [`Recipe`] laid over them, then the robot
+/// folder's [`ROBOT_TRAIN_FILE`] if it has one; `init` None takes the recipe's.
 pub(crate) fn default_train_config(
     robot: &str,
     init: Option<InitMode>,
@@ -66,9 +66,57 @@ pub(crate) fn default_train_config(
     let file: toml::Table = toml::from_str(text).with_context(|| format!("{name}: not TOML"))?;
     let mut merged = toml::Table::try_from(code_defaults(robot, init, seed, fixed_entropy))?;
     overlay(&mut merged, file);
-    toml::Value::Table(merged)
+    let kind: run_config::TrainConfig = toml::Value::Table(merged)
         .try_into()
-        .with_context(|| format!("{name}: not a training config"))
+        .with_context(|| format!("{name}: not a training config"))?;
+    match robot_train_file(robot)? {
+        Some(path) => robot_settings_over(kind, &path),
+        None => Ok(kind),
+    }
+}
+
+/// The file of a robot folder that holds what that robot trains with beyond its kind's recipe
+/// (B1's stance needed more than A1's; a user's robot may ship one too).
+pub(crate) const ROBOT_TRAIN_FILE: &str = "train.toml";
+
+/// The [`ROBOT_TRAIN_FILE`] of the robot `name` (a bundled name or a folder), if it has one.
+pub(crate) fn robot_train_file(name: &str) -> Result<Option<std::path::PathBuf>> {
+    let found = getup_sim::find_robot(name)?;
+    let folder = if found.is_file() {
+        found.parent().map(Path::to_path_buf).unwrap_or_default()
+    } else {
+        found
+    };
+    let file = folder.join(ROBOT_TRAIN_FILE);
+    Ok(file.is_file().then_some(file))
+}
+
+/// A robot's own training file laid over its kind's recipe. It holds task, learner and SAC
+/// settings only: the robot, init and seed are the command line's, and a file that named them
+/// would silently change what `--init` or `--seed` mean for that robot.
+fn robot_settings_over(
+    kind: run_config::TrainConfig,
+    path: &Path,
+) -> Result<run_config::TrainConfig> {
+    let table = read_table(path)?;
+    if let Some(key) = ["robot", "init", "seed"]
+        .into_iter()
+        .find(|key| table.contains_key(*key))
+    {
+        bail!(
+            "{}: `{key}` is not a robot's training setting (it comes from the command line); \
+             remove it",
+            path.display()
+        );
+    }
+    let cfg = table_over(kind, table, path)?;
+    cfg.sac
+        .check()
+        .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", path.display()))?;
+    cfg.task
+        .check()
+        .map_err(|e| anyhow::anyhow!("{}: [task] {e}", path.display()))?;
+    Ok(cfg)
 }
 
 /// The settings as the code's `Default`s give them (no recipe): Table II and the paper's task,
@@ -307,6 +355,93 @@ mod recipe_tests {
             assert_eq!(cfg.task.failed_start_replay, 0.0, "{robot}");
             assert_eq!(cfg.task.success_bonus, 0.0, "{robot}");
             assert!(!cfg.task.assist.is_on(), "{robot}");
+        }
+    }
+
+    /// The settings a committed policy was trained with, as today's code reads them.
+    fn committed_run_config(run: &str) -> toml::Value {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../results")
+            .join(run);
+        let text = std::fs::read_to_string(path.join("config.toml")).unwrap();
+        let cfg: run_config::TrainConfig = toml::from_str(&text).unwrap();
+        toml::Value::try_from(cfg).unwrap()
+    }
+
+    #[test]
+    fn a1_and_b1_train_without_a_config_as_their_committed_policies_did() {
+        // Same seed and settings, same run: `getup train --robot b1 --seed 2` is the run that made
+        // results/b1/policy, its robot folder's train.toml laid over the quadrupeds' recipe.
+        let b1 = default_train_config("b1", None, 2, false).unwrap();
+        assert_eq!(
+            toml::Value::try_from(&b1).unwrap(),
+            committed_run_config("b1/pd-targets-seed2")
+        );
+        assert!(b1.task.observe_pd_targets && b1.task.stance_stage.at_validation == 0.9);
+        let a1 = default_train_config("a1", None, 0, false).unwrap();
+        assert_eq!(
+            toml::Value::try_from(&a1).unwrap(),
+            committed_run_config("a1")
+        );
+        // A1 has no train.toml: B1's settings are not every quadruped's.
+        assert!(!a1.task.observe_pd_targets && a1.task.feet_down_reward == 0.0);
+    }
+
+    /// A copy of the bundled A1 folder with `train` as its train.toml.
+    fn robot_with_train_file(name: &str, train: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir()
+            .join(format!("getup-robot-train-{}", std::process::id()))
+            .join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let a1 = getup_sim::find_robot("a1").unwrap();
+        for file in ["robot.toml", "a1.xml"] {
+            std::fs::copy(a1.join(file), dir.join(file)).unwrap();
+        }
+        std::fs::write(dir.join(ROBOT_TRAIN_FILE), train).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_robot_folders_train_file_is_laid_over_its_kinds_recipe_and_checked() {
+        let dir = robot_with_train_file("good", "[task]\nfeet_down_reward = 0.25\n");
+        let cfg = default_train_config(dir.to_str().unwrap(), None, 7, false).unwrap();
+        assert_eq!(cfg.task.feet_down_reward, 0.25);
+        // The rest is the quadrupeds' recipe, and the command line's seed and init stand.
+        assert_eq!(
+            (cfg.task.failed_start_replay, cfg.seed, cfg.init),
+            (0.25, 7, InitMode::KsiRsi)
+        );
+        // --no-recipe trains on the code's defaults: no recipe, no robot file.
+        let plain = train_with(&["--robot", dir.to_str().unwrap(), "--no-recipe"], "");
+        assert_eq!(plain.task.feet_down_reward, 0.0);
+        // A --config file wins over the robot's file.
+        let over = train_with(
+            &["--robot", dir.to_str().unwrap()],
+            "[task]\nfeet_down_reward = 0.5\n",
+        );
+        assert_eq!(over.task.feet_down_reward, 0.5);
+        for (name, text, says) in [
+            ("typo", "[task]\nfeet_down_rewrd = 0.5\n", "feet_down_rewrd"),
+            (
+                "seed",
+                "seed = 3\n",
+                "`seed` is not a robot's training setting",
+            ),
+            (
+                "bad",
+                "[task]\nfeet_down_reward = -1.0\n",
+                "feet_down_reward",
+            ),
+        ] {
+            let dir = robot_with_train_file(name, text);
+            let err = format!(
+                "{:#}",
+                default_train_config(dir.to_str().unwrap(), None, 0, false).unwrap_err()
+            );
+            assert!(
+                err.contains(ROBOT_TRAIN_FILE) && err.contains(says),
+                "{name}: {err}"
+            );
         }
     }
 

@@ -4,8 +4,8 @@ mod common;
 use common::getup;
 use std::path::{Path, PathBuf};
 
-/// A copy of the A1 folder with `edit` applied to its robot.toml.
-fn broken_a1(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+/// A copy of the A1 folder.
+fn copy_a1(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("getup-check-{name}-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
@@ -13,6 +13,12 @@ fn broken_a1(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     for f in ["a1.xml", "robot.toml"] {
         std::fs::copy(a1.join(f), dir.join(f)).unwrap();
     }
+    dir
+}
+
+/// A copy of the A1 folder with `edit` applied to its robot.toml.
+fn broken_a1(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let dir = copy_a1(name);
     let spec = std::fs::read_to_string(dir.join("robot.toml")).unwrap();
     let edited = edit(spec.clone());
     assert_ne!(edited, spec, "the edit changed nothing");
@@ -144,4 +150,21 @@ fn the_worked_example_go1_passes() {
     let (ok, out, err) = check(go1.to_str().unwrap());
     assert!(ok, "{out}{err}");
     assert!(out.contains("all 15 checks passed"), "{out}");
+}
+
+#[test]
+fn a_robots_training_settings_are_checked_with_it() {
+    let dir = copy_a1("train");
+    std::fs::write(dir.join("train.toml"), "[task]\nfeet_down_reward = 0.25\n").unwrap();
+    let (ok, out, err) = check(dir.to_str().unwrap());
+    assert!(ok, "{out}{err}");
+    assert!(out.contains("train.toml: valid training settings"), "{out}");
+    std::fs::write(dir.join("train.toml"), "[task]\nfeet_down_rewad = 0.25\n").unwrap();
+    let (ok, out, err) = check(dir.to_str().unwrap());
+    assert!(!ok, "a misspelt setting passed\n{out}");
+    assert!(
+        err.contains("train.toml") && err.contains("feet_down_rewad"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }
