@@ -369,7 +369,7 @@ mod recipe_tests {
     }
 
     #[test]
-    fn a1_and_b1_train_without_a_config_as_their_committed_policies_did() {
+    fn quadrupeds_train_without_a_config_as_their_committed_policies_did() {
         // Same seed and settings, same run: `getup train --robot b1 --seed 2` is the run that made
         // results/b1/policy, its robot folder's train.toml laid over the quadrupeds' recipe.
         let b1 = default_train_config("b1", None, 2, false).unwrap();
@@ -385,6 +385,11 @@ mod recipe_tests {
         );
         // A1 has no train.toml: B1's settings are not every quadruped's.
         assert!(!a1.task.observe_pd_targets && a1.task.feet_down_reward == 0.0);
+        let jueying = default_train_config("jueying_pro", None, 0, false).unwrap();
+        assert_eq!(
+            toml::Value::try_from(&jueying).unwrap(),
+            committed_run_config("jueying_pro/stance-run")
+        );
     }
 
     /// A copy of the bundled A1 folder with `train` as its train.toml.
