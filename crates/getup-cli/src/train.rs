@@ -157,6 +157,15 @@ pub fn train(
             robot.name(),
             learner.transitions
         );
+        if learner.refilling() > 0 {
+            eprintln!(
+                "{}: no {} (a checkpoint carried without its replay buffer): the buffer starts \
+                 empty and the policy refills it with {} transitions before updates go on",
+                ckpt.display(),
+                getup_rl::checkpoint::REPLAY_FILE,
+                learner.refilling()
+            );
+        }
     }
     let bar_visible = std::io::stderr().is_terminal();
     let bar = match budget {

@@ -147,8 +147,19 @@ replay_capacity = 5000
     let err = String::from_utf8_lossy(&res.stderr);
     assert!(res.status.success(), "{err}");
     assert!(err.contains("(spotmicro) at episode 2"), "{err}");
+    // A checkpoint carried without its replay buffer (the few megabytes worth keeping between
+    // machines) resumes too, refilling the buffer first.
+    std::fs::remove_file(dir.join("checkpoint/replay.bin")).unwrap();
+    let res = getup(&["train", "--out", d, "--episodes", "4", "--resume"]);
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(res.status.success(), "{err}");
+    assert!(
+        err.contains("at episode 3") && err.contains("refills it with 200 transitions"),
+        "{err}"
+    );
+    assert!(dir.join("checkpoint/replay.bin").is_file());
     let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
-    assert_eq!(curve.lines().count(), 4, "header + 3 episodes:\n{curve}");
+    assert_eq!(curve.lines().count(), 5, "header + 4 episodes:\n{curve}");
     // Every episode also records how many seeded random falls the policy stood up from.
     let column = curve
         .lines()

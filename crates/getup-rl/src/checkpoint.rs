@@ -1,6 +1,9 @@
 //! Saving and loading: a *policy* (actor weights in safetensors + a JSON header) is all that
 //! inference needs; a *checkpoint* adds critics, optimiser states, temperature, counters, random
-//! generator states and the replay buffer, so a killed run resumes where it was saved.
+//! generator states and the replay buffer, so a killed run resumes where it was saved. A
+//! checkpoint without its replay buffer ([`REPLAY_FILE`], most of its size) still resumes: the
+//! networks, optimisers and counters come back and the buffer starts empty, so a run carried
+//! to another machine or session needs only a few megabytes.
 //! Every write goes to a temporary folder first and is renamed into place.
 
 use crate::actor::{ActorSampler, actor_layout};
@@ -48,6 +51,8 @@ pub struct PolicyMeta {
 }
 
 pub const ACTOR_FILE: &str = "actor.safetensors";
+/// The replay buffer's file in a checkpoint: the one file a resume can do without.
+pub const REPLAY_FILE: &str = "replay.bin";
 pub const META_FILE: &str = "policy.json";
 
 /// Writes files into `dir` atomically: into `dir.tmp`, then swaps it in.
@@ -215,8 +220,8 @@ pub fn save_checkpoint(
         let json = serde_json::to_string(state).expect("serialisable");
         std::fs::write(tmp.join("trainer.json"), json).map_err(|e| io(tmp, e))?;
         replay
-            .save(&tmp.join("replay.bin"))
-            .map_err(|e| io(&tmp.join("replay.bin"), e))
+            .save(&tmp.join(REPLAY_FILE))
+            .map_err(|e| io(&tmp.join(REPLAY_FILE), e))
     })
 }
 
@@ -229,7 +234,8 @@ fn twins<'a>(
     vec![(CRITICS[0], layout, q1), (CRITICS[1], layout, q2)]
 }
 
-/// Loads a checkpoint saved by [`save_checkpoint`] into fresh objects of the same shape.
+/// Loads a checkpoint saved by [`save_checkpoint`] into fresh objects of the same shape; without
+/// its [`REPLAY_FILE`], `replay` is left as it was (empty for a fresh learner).
 pub fn load_checkpoint(
     dir: &Path,
     sac: &mut Sac,
@@ -271,8 +277,11 @@ pub fn load_checkpoint(
     let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
     let state: TrainerState = serde_json::from_str(&text).map_err(|e| corrupt(&path, e))?;
     sac.restore_state(&state.sac_state);
-    replay
-        .load(&dir.join("replay.bin"))
-        .map_err(|e| corrupt(&dir.join("replay.bin"), e))?;
+    let replay_file = dir.join(REPLAY_FILE);
+    if replay_file.exists() {
+        replay
+            .load(&replay_file)
+            .map_err(|e| corrupt(&replay_file, e))?;
+    }
     Ok((meta, state))
 }

@@ -91,6 +91,9 @@ pub struct Learner<E: Env> {
     batch: Batch,
     /// Fractional updates owed (keeps the ratio exact over time).
     update_credit: f64,
+    /// The replay length below which no update is made: a warm-up's worth after a resume
+    /// without the buffer, else 0.
+    refill_until: usize,
     pub transitions: u64,
     running_return: Vec<f64>,
 }
@@ -108,6 +111,7 @@ impl<E: Env> Learner<E> {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC011EC7),
             batch: Batch::default(),
             update_credit: 0.0,
+            refill_until: 0,
             transitions: 0,
             running_return: vec![0.0; n],
             envs,
@@ -176,7 +180,21 @@ impl<E: Env> Learner<E> {
         self.transitions = state.transitions;
         self.rng = state.learner_rng;
         self.update_credit = state.update_credit;
+        // A checkpoint carried without its buffer: the policy refills it with a warm-up's worth
+        // of transitions before updates go on, so the first batches are not drawn over and
+        // over from a few hundred samples.
+        self.refill_until = if self.replay.is_empty() {
+            self.cfg.warmup_steps.max(self.sac.cfg.batch_size)
+        } else {
+            0
+        };
         Ok((meta.task, state.extra))
+    }
+
+    /// Transitions the replay buffer still needs before updates go on after a resume without
+    /// it (0 otherwise).
+    pub fn refilling(&self) -> usize {
+        self.refill_until.saturating_sub(self.replay.len())
     }
 
     /// Collects at least `transitions` transitions (whole rounds of `round_steps` batch steps of
@@ -249,7 +267,7 @@ impl<E: Env> Learner<E> {
     /// Updates earned so far at the update-to-data ratio, once learning may start.
     fn take_owed_updates(&mut self) -> usize {
         let ready = (self.transitions as usize) >= self.cfg.warmup_steps
-            && self.replay.len() >= self.sac.cfg.batch_size;
+            && self.replay.len() >= self.sac.cfg.batch_size.max(self.refill_until);
         if !ready {
             return 0;
         }
@@ -261,7 +279,8 @@ impl<E: Env> Learner<E> {
     /// Stores a round's transitions step-major (as lockstep stepping would give them, so the
     /// replay's order does not depend on which environment finished first) and books episodes.
     fn absorb(&mut self, round: Vec<EnvRound>, stats: &mut CollectStats) {
-        let ready = (self.transitions as usize) >= self.cfg.warmup_steps;
+        let ready = (self.transitions as usize) >= self.cfg.warmup_steps
+            && self.replay.len() >= self.refill_until;
         let steps = round.first().map_or(0, |r| r.steps.len());
         for r in &round {
             add_metrics(&mut stats.metric_sums, &r.metric_sums);

@@ -188,3 +188,41 @@ fn collected_metrics_are_per_step_means_read_before_each_reset() {
         "{means:?} vs {finished}"
     );
 }
+
+#[test]
+fn a_checkpoint_without_its_replay_buffer_resumes_and_refills_it_before_updating() {
+    let mut a = learner(1);
+    a.run(400);
+    let dir = tmp("no-replay");
+    a.save(
+        &dir,
+        serde_json::json!({}),
+        serde_json::json!({"episode": 3}),
+    )
+    .unwrap();
+    std::fs::remove_file(dir.join(getup_rl::checkpoint::REPLAY_FILE)).unwrap();
+    let mut b = learner(2);
+    let (_, extra) = b.resume(&dir).unwrap();
+    assert_eq!(extra["episode"], 3);
+    assert_eq!((b.transitions, b.replay.len()), (a.transitions, 0));
+    let obs = [0.3f32, -0.2, 0.1, 0.0];
+    assert_eq!(a.sac.act(&obs, 1, true), b.sac.act(&obs, 1, true));
+    // The warm-up (100 transitions here) is refilled by the policy before any update.
+    assert_eq!(b.refilling(), 100);
+    let refill = b.run(60);
+    assert_eq!(refill.updates, 0);
+    assert_eq!(b.refilling(), 100 - b.replay.len());
+    let mut updated = 0;
+    for _ in 0..10 {
+        updated += b.run(60).updates;
+    }
+    assert_eq!(b.refilling(), 0);
+    assert!(updated > 0, "no update after the refill");
+    // The same checkpoint with its buffer needs no refill.
+    let mut c = learner(2);
+    a.save(&dir, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    c.resume(&dir).unwrap();
+    assert_eq!(c.refilling(), 0);
+    std::fs::remove_dir_all(&dir).ok();
+}
