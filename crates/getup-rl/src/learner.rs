@@ -184,7 +184,8 @@ impl<E: Env> Learner<E> {
         // of transitions before updates go on, so the first batches are not drawn over and
         // over from a few hundred samples.
         self.refill_until = if self.replay.is_empty() {
-            self.cfg.warmup_steps.max(self.sac.cfg.batch_size)
+            let warmup = self.cfg.warmup_steps.max(self.sac.cfg.batch_size);
+            warmup.min(self.replay.capacity())
         } else {
             0
         };
