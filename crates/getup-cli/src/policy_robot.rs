@@ -1,6 +1,7 @@
 //! A policy carries its robot: training copies the robot folder (spec, model, any files beside
-//! them but the training settings) into every policy folder it writes, so that a policy evaluates, renders and exports
-//! anywhere with nothing else, and an edit of the robot after training is noticed.
+//! them but the training settings) into every policy folder it writes, so that a policy
+//! evaluates, renders and exports anywhere with nothing else, and an edit of the robot after
+//! training is noticed.
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -88,12 +89,7 @@ pub fn robot_source(policy: &Path, named: &str) -> Result<String> {
     if !copy.join("robot.toml").is_file() {
         return Ok(named.to_string());
     }
-    if let Ok(original) = getup_sim::find_robot(named) {
-        let original = if original.is_file() {
-            original.parent().unwrap_or(Path::new(".")).to_path_buf()
-        } else {
-            original
-        };
+    if let Ok(original) = getup_sim::find_robot_folder(named) {
         let changed = differences(&copy, &original)?;
         if !changed.is_empty() {
             eprintln!(

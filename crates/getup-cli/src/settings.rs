@@ -81,13 +81,7 @@ pub(crate) const ROBOT_TRAIN_FILE: &str = "train.toml";
 
 /// The [`ROBOT_TRAIN_FILE`] of the robot `name` (a bundled name or a folder), if it has one.
 pub(crate) fn robot_train_file(name: &str) -> Result<Option<std::path::PathBuf>> {
-    let found = getup_sim::find_robot(name)?;
-    let folder = if found.is_file() {
-        found.parent().map(Path::to_path_buf).unwrap_or_default()
-    } else {
-        found
-    };
-    let file = folder.join(ROBOT_TRAIN_FILE);
+    let file = getup_sim::find_robot_folder(name)?.join(ROBOT_TRAIN_FILE);
     Ok(file.is_file().then_some(file))
 }
 
@@ -110,12 +104,17 @@ fn robot_settings_over(
         );
     }
     let cfg = table_over(kind, table, path)?;
+    checked(cfg, &path.display().to_string())
+}
+
+/// `cfg` if its SAC and task settings pass their checks, else the error, naming `from`.
+fn checked(cfg: run_config::TrainConfig, from: &str) -> Result<run_config::TrainConfig> {
     cfg.sac
         .check()
-        .map_err(|e| anyhow::anyhow!("{}: [sac] {e}", path.display()))?;
+        .map_err(|e| anyhow::anyhow!("{from}: [sac] {e}"))?;
     cfg.task
         .check()
-        .map_err(|e| anyhow::anyhow!("{}: [task] {e}", path.display()))?;
+        .map_err(|e| anyhow::anyhow!("{from}: [task] {e}"))?;
     Ok(cfg)
 }
 
@@ -195,13 +194,7 @@ pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> 
         .config
         .as_ref()
         .map_or("the defaults".into(), |p| p.display().to_string());
-    cfg.sac
-        .check()
-        .map_err(|e| anyhow::anyhow!("{from}: [sac] {e}"))?;
-    cfg.task
-        .check()
-        .map_err(|e| anyhow::anyhow!("{from}: [task] {e}"))?;
-    Ok(cfg)
+    checked(cfg, &from)
 }
 
 /// The settings of the TOML file at `path` laid over `defaults`: a file needs to name only what

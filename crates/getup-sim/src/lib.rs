@@ -15,7 +15,7 @@ pub mod world;
 pub use error::{Result, SimError};
 pub use motor::{Drive, MotorLimits, MotorModel};
 pub use mujoco_rs;
-pub use robot::{Robot, find_robot, list_robots, robots_dir};
+pub use robot::{Robot, find_robot, find_robot_folder, list_robots, robots_dir};
 pub use spec::RobotSpec;
 pub use terrain::Terrain;
 pub use world::{StepHealth, World};

@@ -388,6 +388,16 @@ pub fn find_robot(name_or_path: &str) -> Result<PathBuf> {
     })
 }
 
+/// The folder of the robot `--robot` names (`find_robot`'s, or the folder of its `robot.toml`).
+pub fn find_robot_folder(name_or_path: &str) -> Result<PathBuf> {
+    let found = find_robot(name_or_path)?;
+    Ok(if found.is_file() {
+        found.parent().unwrap_or(Path::new(".")).to_path_buf()
+    } else {
+        found
+    })
+}
+
 /// Names of the bundled robots, sorted.
 pub fn list_robots() -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(robots_dir())
