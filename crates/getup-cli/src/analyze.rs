@@ -39,6 +39,10 @@ struct RunSummary {
     /// The simulation blew up: the run was ended and left out of the feasibility table.
     unstable: bool,
     phases: Phases,
+    /// Each joint's peak |velocity| (rad/s, joint order) and whether its motor was braking
+    /// there (the load drove the joint past what the motor asked).
+    peak_velocity: Vec<f64>,
+    peak_velocity_motor_braking: Vec<bool>,
 }
 
 #[derive(Serialize)]
@@ -106,6 +110,8 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
                 tilt,
                 spec.base.success_height,
             ),
+            peak_velocity: r.peaks.velocity.clone(),
+            peak_velocity_motor_braking: r.peaks.velocity_motor_braking.clone(),
         })
         .collect();
 

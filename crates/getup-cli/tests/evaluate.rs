@@ -147,6 +147,40 @@ fn analyze_writes_contacts_phases_and_feasibility() {
         md.contains("| 33.5 |") && md.contains("| 21.0 |") && md.contains("| 704 |"),
         "{md}"
     );
+    // Each run's per-joint peaks are in analysis.json, and the table's thigh mean is their mean.
+    let analysis: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("analysis.json")).unwrap()).unwrap();
+    let runs = analysis["runs"].as_array().unwrap();
+    let thigh_peaks: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            let v: Vec<f64> = r["peak_velocity"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert_eq!(v.len(), 12);
+            assert_eq!(
+                r["peak_velocity_motor_braking"].as_array().unwrap().len(),
+                12
+            );
+            // FR, FL, RR, RL: the thigh is the second joint of each leg.
+            [1, 4, 7, 10].iter().map(|&k| v[k]).fold(0.0, f64::max)
+        })
+        .collect();
+    let thigh = analysis["feasibility"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["joint"] == "thigh_joint")
+        .unwrap();
+    let mean = thigh_peaks.iter().sum::<f64>() / thigh_peaks.len() as f64;
+    assert!(mean > 1.0, "a get-up moves its thighs: {thigh_peaks:?}");
+    assert!(
+        (thigh["velocity_mean"].as_f64().unwrap() - mean).abs() < 1e-9,
+        "{thigh} against {thigh_peaks:?}"
+    );
 }
 
 #[test]

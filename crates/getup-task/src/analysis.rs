@@ -116,6 +116,9 @@ pub struct RunPeaks {
     /// Whether the joint was at an end of its range (within [`RANGE_END_MARGIN`] or past it) at its
     /// velocity peak: a joint driven into its stop bounces off it faster than any motor turns it.
     pub velocity_at_range_end: Vec<bool>,
+    /// Whether the motor's torque opposed the joint's motion at its velocity peak: the load
+    /// (gravity, the ground, the rest of the body) drove the joint there, not the motor.
+    pub velocity_motor_braking: Vec<bool>,
     steps: usize,
 }
 
@@ -130,6 +133,7 @@ impl RunPeaks {
             power: vec![0.0; joints],
             velocity_step: vec![0; joints],
             velocity_at_range_end: vec![false; joints],
+            velocity_motor_braking: vec![false; joints],
             steps: 0,
         }
     }
@@ -142,6 +146,7 @@ impl RunPeaks {
                 self.velocity[k] = velocity[k].abs();
                 self.velocity_step[k] = self.steps;
                 self.velocity_at_range_end[k] = at_range_end[k];
+                self.velocity_motor_braking[k] = torque[k] * velocity[k] < 0.0;
             }
             self.power[k] = self.power[k].max((torque[k] * velocity[k]).abs());
         }
@@ -166,6 +171,8 @@ pub struct VelocityPeakPhases {
     pub stabilisation: usize,
     /// Of those peaks, the ones that came with the joint at an end of its range.
     pub at_range_end: usize,
+    /// Of those peaks, the ones with the motor braking: the load, not the motor, drove the joint.
+    pub motor_braking: usize,
 }
 
 /// Per joint kind (pooled as in [`feasibility`]), the phase of each run's velocity peak; `dt` is
@@ -185,6 +192,7 @@ pub fn velocity_peak_phases(
                 standing_up: 0,
                 stabilisation: 0,
                 at_range_end: 0,
+                motor_braking: 0,
             };
             for (run, p) in runs.iter().zip(phases) {
                 let fastest = (0..names.len())
@@ -192,6 +200,7 @@ pub fn velocity_peak_phases(
                     .max_by(|&a, &b| run.velocity[a].total_cmp(&run.velocity[b]));
                 let Some(j) = fastest else { continue };
                 row.at_range_end += usize::from(run.velocity_at_range_end[j]);
+                row.motor_braking += usize::from(run.velocity_motor_braking[j]);
                 let t = (run.velocity_step[j] + 1) as f64 * dt;
                 match (p.righting_end, p.standing_end) {
                     (Some(_), Some(up)) if t >= up => row.stabilisation += 1,
@@ -209,14 +218,20 @@ pub fn velocity_peak_phases_markdown(rows: &[VelocityPeakPhases]) -> String {
     let mut s = format!(
         "In which phase each joint kind's velocity peaked (runs), and how many of those peaks \
          came at an end of the joint's range (within {RANGE_END_MARGIN} rad or past it: the \
-         joint hit its stop):\n\n\
-         | joint | self-righting | standing up | stabilisation | at a range end |\n\
-         |---|---|---|---|---|\n",
+         joint hit its stop), and with the motor braking (its torque against the motion: the \
+         load drove the joint, not the motor):\n\n\
+         | joint | self-righting | standing up | stabilisation | at a range end | motor braking |\n\
+         |---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} |\n",
-            r.joint, r.self_righting, r.standing_up, r.stabilisation, r.at_range_end
+            "| {} | {} | {} | {} | {} | {} |\n",
+            r.joint,
+            r.self_righting,
+            r.standing_up,
+            r.stabilisation,
+            r.at_range_end,
+            r.motor_braking
         );
     }
     s
@@ -462,10 +477,14 @@ mod tests {
             let knee = if k == 5 { 7.0 } else { 0.5 };
             // The FL hip is at its stop at its peak, the knee at a later slower step only.
             let stop = [false, k == 2, k == 6];
-            a.record(&[0.0; 3], &[0.5, -hip, knee], &stop);
+            // The FL hip's motor drives it (torque along the motion) but brakes at its peak;
+            // the knee's drives it throughout.
+            let hip_torque = if k == 2 { 2.0 } else { -1.0 };
+            a.record(&[0.0, hip_torque, 1.0], &[0.5, -hip, knee], &stop);
         }
         assert_eq!(a.velocity_step, vec![0, 2, 5]);
         assert_eq!(a.velocity_at_range_end, vec![false, true, false]);
+        assert_eq!(a.velocity_motor_braking, vec![false, true, false]);
         // Run b: the FR hip peaks last (t = 0.8 s), after the base is up at 0.7 s; the knee
         // first (0.1 s, before righting at 0.2).
         let mut b = RunPeaks::new(3);
@@ -492,10 +511,15 @@ mod tests {
                 standing_up: 0,
                 stabilisation: 1,
                 at_range_end: 1,
+                motor_braking: 1,
             }
         );
         assert_eq!((rows[1].self_righting, rows[1].standing_up), (1, 1));
         assert_eq!(rows[1].at_range_end, 0);
+        assert_eq!(
+            rows[1].motor_braking, 0,
+            "the knee's motor drove it to its peak"
+        );
         // A run that never rights: every peak is a self-righting one.
         let never = Phases {
             righting_end: None,
