@@ -401,6 +401,8 @@ fn compare(args: &ExperimentArgs, measured: &Measured, rates: &[SeedRates]) -> R
                     RunMeasures {
                         success_rate: rate.map(|x| x.success_rate),
                         on_all_feet_rate: rate.map(|x| x.on_all_feet_rate),
+                        on_all_feet_within_limits_rate: rate
+                            .map(|x| x.on_all_feet_within_limits_rate),
                         ..RunMeasures::from_curve(r.seed, c, common)
                     }
                 })
@@ -434,6 +436,7 @@ struct SeedRates {
     seed: u64,
     success_rate: f64,
     on_all_feet_rate: f64,
+    on_all_feet_within_limits_rate: f64,
 }
 
 /// Each init's success rate over its runs' `best/` policies (else `policy/`) and the same seeded
@@ -444,7 +447,9 @@ fn success_rates(args: &ExperimentArgs, runs: &[&Run]) -> Result<Vec<SeedRates>>
         conditions: Default::default(),
         randomize: None,
     };
-    let mut csv = String::from("init,seed,successes,runs,success_rate,on_all_feet\n");
+    let mut csv = String::from(
+        "init,seed,successes,runs,success_rate,on_all_feet,within_limits,on_all_feet_within_limits\n",
+    );
     let mut summaries = Vec::new();
     let mut rates = Vec::new();
     for init in &args.inits {
@@ -467,9 +472,14 @@ fn success_rates(args: &ExperimentArgs, runs: &[&Run]) -> Result<Vec<SeedRates>>
                 .collect();
             let stood = mine.iter().filter(|r| r.success).count();
             let on_all_feet = mine.iter().filter(|r| r.on_all_feet).count();
+            let within = mine.iter().filter(|r| r.within_limits).count();
+            let both = mine
+                .iter()
+                .filter(|r| r.on_all_feet && r.within_limits)
+                .count();
             let share = |k: usize| k as f64 / mine.len().max(1) as f64;
             csv += &format!(
-                "{init},{},{stood},{},{},{on_all_feet}\n",
+                "{init},{},{stood},{},{},{on_all_feet},{within},{both}\n",
                 run.seed,
                 mine.len(),
                 share(stood)
@@ -479,11 +489,17 @@ fn success_rates(args: &ExperimentArgs, runs: &[&Run]) -> Result<Vec<SeedRates>>
                 seed: run.seed,
                 success_rate: share(stood),
                 on_all_feet_rate: share(on_all_feet),
+                on_all_feet_within_limits_rate: share(both),
             });
         }
         csv += &format!(
-            "{init},all,{},{},{},{}\n",
-            summary.successes, summary.runs, summary.success_rate, summary.on_all_feet
+            "{init},all,{},{},{},{},{},{}\n",
+            summary.successes,
+            summary.runs,
+            summary.success_rate,
+            summary.on_all_feet,
+            summary.within_limits,
+            summary.on_all_feet_within_limits
         );
         println!(
             "{init}: {}/{} random falls stood up ({} policies x {} runs, success rate {:.3})",

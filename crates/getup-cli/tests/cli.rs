@@ -305,6 +305,13 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
         let all = rows.iter().find(|r| r[0] == init && r[1] == "all").unwrap();
         assert_eq!(seed0[3], "2", "{success}");
         assert_eq!((seed0[2], seed0[3]), (all[2], all[3]), "{success}");
+        // Then on all feet, inside the velocity limits, and both: counts of the 2 runs, the
+        // last one within each of the two before it.
+        assert_eq!(seed0.len(), 8, "{success}");
+        let count = |k: usize| seed0[k].parse::<usize>().unwrap();
+        assert!(count(5) <= 2 && count(6) <= 2, "{success}");
+        assert!(count(7) <= count(5).min(count(6)), "{success}");
+        assert_eq!(&seed0[5..], &all[5..], "{success}");
     }
     let runs: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("success.json")).unwrap()).unwrap();
@@ -316,7 +323,12 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
         table.contains("| measure | ksi (1 seed) | rsi (1 seed) | p, rsi vs ksi |"),
         "{table}"
     );
-    for measure in ["mean test return", "IV.E success rate", "on all feet"] {
+    for measure in [
+        "mean test return",
+        "IV.E success rate",
+        "on all feet (stance test)",
+        "on all feet, inside the velocity limits",
+    ] {
         assert!(table.contains(&format!("| {measure}")), "{table}");
     }
     assert!(table.contains("| - |"), "{table}");

@@ -21,6 +21,8 @@ pub struct RunMeasures {
     /// IV.E's success rate of its evaluated policy over the seeded falls, and the stance test's.
     pub success_rate: Option<f64>,
     pub on_all_feet_rate: Option<f64>,
+    /// The share on all feet with no joint past its velocity limit at any PD step.
+    pub on_all_feet_within_limits_rate: Option<f64>,
 }
 
 impl RunMeasures {
@@ -37,6 +39,7 @@ impl RunMeasures {
             mean_test_return,
             success_rate: None,
             on_all_feet_rate: None,
+            on_all_feet_within_limits_rate: None,
         }
     }
 
@@ -115,7 +118,7 @@ pub struct Group {
 
 type Measure = (&'static str, fn(&RunMeasures) -> Option<f64>, usize);
 
-const MEASURES: [Measure; 4] = [
+const MEASURES: [Measure; 5] = [
     (
         "episodes to the first successful test rollout",
         |r| Some(r.episodes_to_first_success()),
@@ -130,6 +133,11 @@ const MEASURES: [Measure; 4] = [
     (
         "on all feet (stance test)",
         |r| r.on_all_feet_rate.map(|v| 100.0 * v),
+        1,
+    ),
+    (
+        "on all feet, inside the velocity limits",
+        |r| r.on_all_feet_within_limits_rate.map(|v| 100.0 * v),
         1,
     ),
 ];
