@@ -42,7 +42,7 @@ struct RunSummary {
     /// Each joint's peak |velocity| (rad/s, joint order) and whether its motor was braking
     /// there (the load drove the joint past what the motor asked).
     peak_velocity: Vec<f64>,
-    peak_velocity_motor_braking: Vec<bool>,
+    peak_velocity_load_driven: Vec<bool>,
 }
 
 #[derive(Serialize)]
@@ -111,7 +111,7 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
                 spec.base.success_height,
             ),
             peak_velocity: r.peaks.velocity.clone(),
-            peak_velocity_motor_braking: r.peaks.velocity_motor_braking.clone(),
+            peak_velocity_load_driven: r.peaks.velocity_load_driven.clone(),
         })
         .collect();
 

@@ -116,9 +116,10 @@ pub struct RunPeaks {
     /// Whether the joint was at an end of its range (within [`RANGE_END_MARGIN`] or past it) at its
     /// velocity peak: a joint driven into its stop bounces off it faster than any motor turns it.
     pub velocity_at_range_end: Vec<bool>,
-    /// Whether the motor's torque opposed the joint's motion at its velocity peak: the load
-    /// (gravity, the ground, the rest of the body) drove the joint there, not the motor.
-    pub velocity_motor_braking: Vec<bool>,
+    /// Whether the motor was not driving the joint at its velocity peak (its torque against the
+    /// motion or none: past the no-load speed a current-driven motor gives nothing): the load
+    /// (gravity, the ground, the rest of the body) drove the joint there.
+    pub velocity_load_driven: Vec<bool>,
     steps: usize,
 }
 
@@ -133,7 +134,7 @@ impl RunPeaks {
             power: vec![0.0; joints],
             velocity_step: vec![0; joints],
             velocity_at_range_end: vec![false; joints],
-            velocity_motor_braking: vec![false; joints],
+            velocity_load_driven: vec![false; joints],
             steps: 0,
         }
     }
@@ -146,7 +147,7 @@ impl RunPeaks {
                 self.velocity[k] = velocity[k].abs();
                 self.velocity_step[k] = self.steps;
                 self.velocity_at_range_end[k] = at_range_end[k];
-                self.velocity_motor_braking[k] = torque[k] * velocity[k] < 0.0;
+                self.velocity_load_driven[k] = torque[k] * velocity[k] <= 0.0;
             }
             self.power[k] = self.power[k].max((torque[k] * velocity[k]).abs());
         }
@@ -171,8 +172,8 @@ pub struct VelocityPeakPhases {
     pub stabilisation: usize,
     /// Of those peaks, the ones that came with the joint at an end of its range.
     pub at_range_end: usize,
-    /// Of those peaks, the ones with the motor braking: the load, not the motor, drove the joint.
-    pub motor_braking: usize,
+    /// Of those peaks, the ones the motor did not drive (braking or without torque): the load did.
+    pub load_driven: usize,
 }
 
 /// Per joint kind (pooled as in [`feasibility`]), the phase of each run's velocity peak; `dt` is
@@ -192,7 +193,7 @@ pub fn velocity_peak_phases(
                 standing_up: 0,
                 stabilisation: 0,
                 at_range_end: 0,
-                motor_braking: 0,
+                load_driven: 0,
             };
             for (run, p) in runs.iter().zip(phases) {
                 let fastest = (0..names.len())
@@ -200,7 +201,7 @@ pub fn velocity_peak_phases(
                     .max_by(|&a, &b| run.velocity[a].total_cmp(&run.velocity[b]));
                 let Some(j) = fastest else { continue };
                 row.at_range_end += usize::from(run.velocity_at_range_end[j]);
-                row.motor_braking += usize::from(run.velocity_motor_braking[j]);
+                row.load_driven += usize::from(run.velocity_load_driven[j]);
                 let t = (run.velocity_step[j] + 1) as f64 * dt;
                 match (p.righting_end, p.standing_end) {
                     (Some(_), Some(up)) if t >= up => row.stabilisation += 1,
@@ -218,20 +219,15 @@ pub fn velocity_peak_phases_markdown(rows: &[VelocityPeakPhases]) -> String {
     let mut s = format!(
         "In which phase each joint kind's velocity peaked (runs), and how many of those peaks \
          came at an end of the joint's range (within {RANGE_END_MARGIN} rad or past it: the \
-         joint hit its stop), and with the motor braking (its torque against the motion: the \
-         load drove the joint, not the motor):\n\n\
-         | joint | self-righting | standing up | stabilisation | at a range end | motor braking |\n\
+         joint hit its stop), and those the load drove (the motor's torque against the motion or \
+         none, as past a current-driven motor's no-load speed):\n\n\
+         | joint | self-righting | standing up | stabilisation | at a range end | load-driven |\n\
          |---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
             "| {} | {} | {} | {} | {} | {} |\n",
-            r.joint,
-            r.self_righting,
-            r.standing_up,
-            r.stabilisation,
-            r.at_range_end,
-            r.motor_braking
+            r.joint, r.self_righting, r.standing_up, r.stabilisation, r.at_range_end, r.load_driven
         );
     }
     s
@@ -478,19 +474,19 @@ mod tests {
             // The FL hip is at its stop at its peak, the knee at a later slower step only.
             let stop = [false, k == 2, k == 6];
             // The FL hip's motor drives it (torque along the motion) but brakes at its peak;
-            // the knee's drives it throughout.
+            // the knee's drives it throughout; the FR hip's gives no torque (load-driven).
             let hip_torque = if k == 2 { 2.0 } else { -1.0 };
             a.record(&[0.0, hip_torque, 1.0], &[0.5, -hip, knee], &stop);
         }
         assert_eq!(a.velocity_step, vec![0, 2, 5]);
         assert_eq!(a.velocity_at_range_end, vec![false, true, false]);
-        assert_eq!(a.velocity_motor_braking, vec![false, true, false]);
+        assert_eq!(a.velocity_load_driven, vec![true, true, false]);
         // Run b: the FR hip peaks last (t = 0.8 s), after the base is up at 0.7 s; the knee
         // first (0.1 s, before righting at 0.2).
         let mut b = RunPeaks::new(3);
         for k in 0..8 {
             let v = 1.0 + k as f64;
-            b.record(&[0.0; 3], &[v, 0.0, 0.1], &[false; 3]);
+            b.record(&[1.0, 0.0, 1.0], &[v, 0.0, 0.1], &[false; 3]);
         }
         let phases = [
             Phases {
@@ -511,13 +507,13 @@ mod tests {
                 standing_up: 0,
                 stabilisation: 1,
                 at_range_end: 1,
-                motor_braking: 1,
+                load_driven: 1,
             }
         );
         assert_eq!((rows[1].self_righting, rows[1].standing_up), (1, 1));
         assert_eq!(rows[1].at_range_end, 0);
         assert_eq!(
-            rows[1].motor_braking, 0,
+            rows[1].load_driven, 0,
             "the knee's motor drove it to its peak"
         );
         // A run that never rights: every peak is a self-righting one.
