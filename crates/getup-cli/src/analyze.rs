@@ -39,8 +39,8 @@ struct RunSummary {
     /// The simulation blew up: the run was ended and left out of the feasibility table.
     unstable: bool,
     phases: Phases,
-    /// Each joint's peak |velocity| (rad/s, joint order) and whether its motor was braking
-    /// there (the load drove the joint past what the motor asked).
+    /// Each joint's peak |velocity| (rad/s, joint order) and whether the load drove it there
+    /// (`RunPeaks::velocity_load_driven`: the motor braking or giving no torque).
     peak_velocity: Vec<f64>,
     peak_velocity_load_driven: Vec<bool>,
 }
@@ -198,7 +198,13 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
         anyhow::bail!("analyze: every run went unstable in simulation; no feasibility table");
     }
     let rows = feasibility(&names, &torque_limits, &velocity_limits, &peaks);
-    let peak_phases = velocity_peak_phases(&names, &peaks, &peak_run_phases, task.timestep());
+    let peak_phases = velocity_peak_phases(
+        &names,
+        &velocity_limits,
+        &peaks,
+        &peak_run_phases,
+        task.timestep(),
+    );
     let md = format!(
         "{}\n{}",
         feasibility_markdown(&spec.name, &rows, peaks.len()),

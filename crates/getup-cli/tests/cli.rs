@@ -294,6 +294,13 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
     // The success rate of each init's policies over the same 2 seeded falls: one row per seed and
     // one for all, which adds them up.
     let success = std::fs::read_to_string(dir.join("success.csv")).unwrap();
+    assert_eq!(
+        success.lines().next(),
+        Some(
+            "init,seed,successes,runs,success_rate,on_all_feet,within_limits,on_all_feet_within_limits"
+        ),
+        "{success}"
+    );
     let rows: Vec<Vec<&str>> = success
         .lines()
         .skip(1)
@@ -316,6 +323,17 @@ fn experiment_trains_each_init_and_seed_then_skips_what_is_done() {
     let runs: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("success.json")).unwrap()).unwrap();
     assert_eq!(runs[0]["results"].as_array().unwrap().len(), 2);
+    // success.csv's "all" counts are success.json's, init by init (both in the matrix's order).
+    let alls: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "all").collect();
+    assert_eq!(alls.len(), runs.as_array().unwrap().len());
+    for (all, summary) in alls.iter().zip(runs.as_array().unwrap()) {
+        assert_eq!(all[6], summary["within_limits"].to_string(), "{success}");
+        assert_eq!(
+            all[7],
+            summary["on_all_feet_within_limits"].to_string(),
+            "{success}"
+        );
+    }
     // The comparison table: both inits with their one seed, the measures from the curves and
     // the evaluation (no p-value from one seed each).
     let table = std::fs::read_to_string(dir.join("comparison.md")).unwrap();

@@ -150,7 +150,14 @@ fn analyze_writes_contacts_phases_and_feasibility() {
     // Each run's per-joint peaks are in analysis.json, and the table's thigh mean is their mean.
     let analysis: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("analysis.json")).unwrap()).unwrap();
-    let runs = analysis["runs"].as_array().unwrap();
+    // The feasibility table leaves out runs that went unstable; so does this.
+    let runs: Vec<&serde_json::Value> = analysis["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["unstable"] == false)
+        .collect();
+    assert!(!runs.is_empty());
     let thigh_peaks: Vec<f64> = runs
         .iter()
         .map(|r| {
@@ -178,6 +185,29 @@ fn analyze_writes_contacts_phases_and_feasibility() {
         (thigh["velocity_mean"].as_f64().unwrap() - mean).abs() < 1e-9,
         "{thigh} against {thigh_peaks:?}"
     );
+    // The phase table's thigh row counts the runs whose fastest thigh passed 21 rad/s, and of
+    // those the load-driven ones, from the same per-run flags.
+    let (mut past, mut past_load) = (0, 0);
+    for r in &runs {
+        let v = &r["peak_velocity"];
+        let fastest = [1, 4, 7, 10]
+            .into_iter()
+            .max_by(|&a, &b| v[a].as_f64().unwrap().total_cmp(&v[b].as_f64().unwrap()))
+            .unwrap();
+        if v[fastest].as_f64().unwrap() > 21.0 {
+            past += 1;
+            past_load += usize::from(r["peak_velocity_load_driven"][fastest] == true);
+        }
+    }
+    let row = analysis["velocity_peak_phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["joint"] == "thigh_joint")
+        .unwrap();
+    assert_eq!(row["past_limit"], past, "{row}");
+    assert_eq!(row["past_limit_load_driven"], past_load, "{row}");
+    assert!(md.contains("| past the limit (load-driven) |"), "{md}");
 }
 
 #[test]

@@ -118,7 +118,10 @@ pub struct RunPeaks {
     pub velocity_at_range_end: Vec<bool>,
     /// Whether the motor was not driving the joint at its velocity peak (its torque against the
     /// motion or none: past the no-load speed a current-driven motor gives nothing): the load
-    /// (gravity, the ground, the rest of the body) drove the joint there.
+    /// (gravity, the ground, the rest of the body) drove the joint there. The torque is the one
+    /// that acted over the step (computed from the speed at its start), the speed the one at its
+    /// end: a motor that drives its joint across its no-load speed within one step counts as
+    /// driving it.
     pub velocity_load_driven: Vec<bool>,
     steps: usize,
 }
@@ -172,14 +175,19 @@ pub struct VelocityPeakPhases {
     pub stabilisation: usize,
     /// Of those peaks, the ones that came with the joint at an end of its range.
     pub at_range_end: usize,
-    /// Of those peaks, the ones the motor did not drive (braking or without torque): the load did.
-    pub load_driven: usize,
+    /// Of those peaks, the ones past the joint's velocity limit, and of these the ones the
+    /// motor did not drive (braking or without torque): the load did. (Below the limit the PD
+    /// damping and a servo's back-EMF brake most peaks, which says nothing about the limits.)
+    pub past_limit: usize,
+    pub past_limit_load_driven: usize,
 }
 
 /// Per joint kind (pooled as in [`feasibility`]), the phase of each run's velocity peak; `dt` is
-/// the time between recorded steps (s) and `phases[i]` run `i`'s phase boundaries.
+/// the time between recorded steps (s), `phases[i]` run `i`'s phase boundaries and `limits` each
+/// joint's velocity limit (rad/s).
 pub fn velocity_peak_phases(
     names: &[String],
+    limits: &[f64],
     runs: &[RunPeaks],
     phases: &[Phases],
     dt: f64,
@@ -193,7 +201,8 @@ pub fn velocity_peak_phases(
                 standing_up: 0,
                 stabilisation: 0,
                 at_range_end: 0,
-                load_driven: 0,
+                past_limit: 0,
+                past_limit_load_driven: 0,
             };
             for (run, p) in runs.iter().zip(phases) {
                 let fastest = (0..names.len())
@@ -201,7 +210,10 @@ pub fn velocity_peak_phases(
                     .max_by(|&a, &b| run.velocity[a].total_cmp(&run.velocity[b]));
                 let Some(j) = fastest else { continue };
                 row.at_range_end += usize::from(run.velocity_at_range_end[j]);
-                row.load_driven += usize::from(run.velocity_load_driven[j]);
+                if run.velocity[j] > limits[j] {
+                    row.past_limit += 1;
+                    row.past_limit_load_driven += usize::from(run.velocity_load_driven[j]);
+                }
                 let t = (run.velocity_step[j] + 1) as f64 * dt;
                 match (p.righting_end, p.standing_end) {
                     (Some(_), Some(up)) if t >= up => row.stabilisation += 1,
@@ -219,15 +231,22 @@ pub fn velocity_peak_phases_markdown(rows: &[VelocityPeakPhases]) -> String {
     let mut s = format!(
         "In which phase each joint kind's velocity peaked (runs), and how many of those peaks \
          came at an end of the joint's range (within {RANGE_END_MARGIN} rad or past it: the \
-         joint hit its stop), and those the load drove (the motor's torque against the motion or \
-         none, as past a current-driven motor's no-load speed):\n\n\
-         | joint | self-righting | standing up | stabilisation | at a range end | load-driven |\n\
+         joint hit its stop) and past the joint's velocity limit, with how many of these the \
+         load drove (the motor's torque against the motion or none, as past a current-driven \
+         motor's no-load speed):\n\n\
+         | joint | self-righting | standing up | stabilisation | at a range end | past the limit (load-driven) |\n\
          |---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} |\n",
-            r.joint, r.self_righting, r.standing_up, r.stabilisation, r.at_range_end, r.load_driven
+            "| {} | {} | {} | {} | {} | {} ({}) |\n",
+            r.joint,
+            r.self_righting,
+            r.standing_up,
+            r.stabilisation,
+            r.at_range_end,
+            r.past_limit,
+            r.past_limit_load_driven
         );
     }
     s
@@ -498,7 +517,10 @@ mod tests {
                 standing_end: Some(0.7),
             },
         ];
-        let rows = velocity_peak_phases(&names, &[a, b.clone()], &phases, 0.1);
+        // Limits: the FL hip's 9 rad/s (load-driven) and the knee's 7 (motor-driven) pass theirs,
+        // the FR hip's 8 in run b does not.
+        let limits = [8.5, 8.5, 6.0];
+        let rows = velocity_peak_phases(&names, &limits, &[a, b.clone()], &phases, 0.1);
         assert_eq!(
             rows[0],
             VelocityPeakPhases {
@@ -507,23 +529,30 @@ mod tests {
                 standing_up: 0,
                 stabilisation: 1,
                 at_range_end: 1,
-                load_driven: 1,
+                past_limit: 1,
+                past_limit_load_driven: 1,
             }
         );
         assert_eq!((rows[1].self_righting, rows[1].standing_up), (1, 1));
         assert_eq!(rows[1].at_range_end, 0);
         assert_eq!(
-            rows[1].load_driven, 0,
-            "the knee's motor drove it to its peak"
+            (rows[1].past_limit, rows[1].past_limit_load_driven),
+            (1, 0),
+            "the knee's motor drove it past its limit"
         );
         // A run that never rights: every peak is a self-righting one.
         let never = Phases {
             righting_end: None,
             standing_end: None,
         };
-        let rows = velocity_peak_phases(&names, &[b], &[never], 0.1);
+        let rows = velocity_peak_phases(&names, &limits, &[b], &[never], 0.1);
         assert_eq!(rows[0].self_righting, 1);
         let md = velocity_peak_phases_markdown(&rows);
-        assert!(md.contains("| hip | 1 | 0 | 0 | 0 |"), "{md}");
+        assert!(
+            md.contains("| at a range end | past the limit (load-driven) |"),
+            "{md}"
+        );
+        assert!(md.contains("| hip | 1 | 0 | 0 | 0 | 0 (0) |"), "{md}");
+        assert!(md.contains("| knee | 1 | 0 | 0 | 0 | 0 (0) |"), "{md}");
     }
 }

@@ -1,7 +1,8 @@
 //! Comparing initialisations over seeds, as IV.B and Fig. 5 do: for each initialisation the mean
 //! and sample standard deviation over its seeds of what each run measured (episodes to the first
-//! successful test rollout, the mean test return, the success rate of its policy), and Welch's
-//! t-test of each initialisation against the first one (the paper's claims are "faster", "no
+//! successful test rollout, the mean test return, its policy's success rates: IV.E, the
+//! stance test, the stance inside the velocity limits), and Welch's t-test of each
+//! initialisation against the first one (the paper's claims are "faster", "no
 //! significant difference": with 3-6 seeds only a large gap is significant, which the table says).
 
 use crate::curve::CurveRow;
@@ -316,5 +317,28 @@ mod tests {
         partial[1].runs[1].success_rate = None;
         let md = comparison_markdown(&partial, 50);
         assert!(md.contains("| 20.0 (1 of 3) | - |"), "{md}");
+    }
+
+    #[test]
+    fn the_stance_rows_read_their_own_rates() {
+        let run = |seed: u64, feet: f64, inside: f64| RunMeasures {
+            success_rate: Some(1.0),
+            on_all_feet_rate: Some(feet),
+            on_all_feet_within_limits_rate: Some(inside),
+            ..RunMeasures::from_curve(seed, &curve(Some(3), &[100.0; 10]), 10)
+        };
+        let groups = [Group {
+            init: "ksi".into(),
+            runs: vec![run(0, 0.8, 0.2), run(1, 0.6, 0.4)],
+        }];
+        let md = comparison_markdown(&groups, 10);
+        assert!(
+            md.contains("| on all feet (stance test) | 70.0 +/- 14.1 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| on all feet, inside the velocity limits | 30.0 +/- 14.1 |"),
+            "{md}"
+        );
     }
 }
