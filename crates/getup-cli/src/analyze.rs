@@ -43,6 +43,8 @@ struct RunSummary {
     /// (`RunPeaks::velocity_load_driven`: the motor braking or giving no torque).
     peak_velocity: Vec<f64>,
     peak_velocity_load_driven: Vec<bool>,
+    /// When each joint peaked (s from the policy's first step).
+    peak_velocity_time: Vec<f64>,
 }
 
 #[derive(Serialize)]
@@ -112,6 +114,12 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
             ),
             peak_velocity: r.peaks.velocity.clone(),
             peak_velocity_load_driven: r.peaks.velocity_load_driven.clone(),
+            peak_velocity_time: r
+                .peaks
+                .velocity_step
+                .iter()
+                .map(|&k| (k + 1) as f64 * task.timestep())
+                .collect(),
         })
         .collect();
 

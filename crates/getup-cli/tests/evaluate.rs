@@ -168,6 +168,15 @@ fn analyze_writes_contacts_phases_and_feasibility() {
                 .map(|x| x.as_f64().unwrap())
                 .collect();
             assert_eq!(v.len(), 12);
+            // Each peak came within the 10 s episode.
+            let times = r["peak_velocity_time"].as_array().unwrap();
+            assert_eq!(times.len(), 12);
+            assert!(
+                times
+                    .iter()
+                    .all(|t| (0.0..=10.0).contains(&t.as_f64().unwrap())),
+                "{times:?}"
+            );
             assert_eq!(r["peak_velocity_load_driven"].as_array().unwrap().len(), 12);
             // FR, FL, RR, RL: the thigh is the second joint of each leg.
             [1, 4, 7, 10].iter().map(|&k| v[k]).fold(0.0, f64::max)
