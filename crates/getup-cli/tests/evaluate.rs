@@ -182,12 +182,16 @@ fn analyze_writes_contacts_phases_and_feasibility() {
             [1, 4, 7, 10].iter().map(|&k| v[k]).fold(0.0, f64::max)
         })
         .collect();
-    let thigh = analysis["feasibility"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["joint"] == "thigh_joint")
-        .unwrap();
+    let thigh_row = |table: &str| {
+        analysis[table]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["joint"] == "thigh_joint")
+            .unwrap()
+            .clone()
+    };
+    let thigh = thigh_row("feasibility");
     let mean = thigh_peaks.iter().sum::<f64>() / thigh_peaks.len() as f64;
     assert!(mean > 1.0, "a get-up moves its thighs: {thigh_peaks:?}");
     assert!(
@@ -208,12 +212,7 @@ fn analyze_writes_contacts_phases_and_feasibility() {
             past_load += usize::from(r["peak_velocity_load_driven"][fastest] == true);
         }
     }
-    let row = analysis["velocity_peak_phases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["joint"] == "thigh_joint")
-        .unwrap();
+    let row = thigh_row("velocity_peak_phases");
     assert_eq!(row["past_limit"], past, "{row}");
     assert_eq!(row["past_limit_load_driven"], past_load, "{row}");
     assert!(md.contains("| past the limit (load-driven) |"), "{md}");
