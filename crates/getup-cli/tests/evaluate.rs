@@ -311,7 +311,7 @@ fn committed_policies_still_stand_from_seeded_falls() {
 fn committed_stance_policies_still_stand_on_all_feet() {
     for (policy, runs, at_least) in [
         ("results/a1/policy", 6, 5),
-        ("results/spotmicro/stance-policy", 6, 5),
+        ("results/spotmicro/voltage-run/best", 6, 5),
         ("results/jueying_pro/policy", 4, 3),
         ("results/b1/policy", 4, 3),
         // The first humanoid on the stance test (60/60 over eval's 60 falls).
