@@ -114,11 +114,8 @@ pub fn analyze(policy: &Path, init: &InitMode, runs: usize, out: &Path) -> Resul
             ),
             peak_velocity: r.peaks.velocity.clone(),
             peak_velocity_load_driven: r.peaks.velocity_load_driven.clone(),
-            peak_velocity_time: r
-                .peaks
-                .velocity_step
-                .iter()
-                .map(|&k| (k + 1) as f64 * task.timestep())
+            peak_velocity_time: (0..r.peaks.velocity.len())
+                .map(|k| r.peaks.velocity_peak_time(k, task.timestep()))
                 .collect(),
         })
         .collect();

@@ -157,6 +157,11 @@ impl RunPeaks {
         self.steps += 1;
     }
 
+    /// When joint `k` peaked (s from the first recorded step), `dt` apart per recorded step.
+    pub fn velocity_peak_time(&self, k: usize, dt: f64) -> f64 {
+        (self.velocity_step[k] + 1) as f64 * dt
+    }
+
     /// Whether no joint's |velocity| passed its limit (`limits`, per joint, rad/s).
     pub fn within_velocity_limits(&self, limits: &[f64]) -> bool {
         debug_assert_eq!(self.velocity.len(), limits.len(), "a limit per joint");
@@ -214,7 +219,7 @@ pub fn velocity_peak_phases(
                     row.past_limit += 1;
                     row.past_limit_load_driven += usize::from(run.velocity_load_driven[j]);
                 }
-                let t = (run.velocity_step[j] + 1) as f64 * dt;
+                let t = run.velocity_peak_time(j, dt);
                 match (p.righting_end, p.standing_end) {
                     (Some(_), Some(up)) if t >= up => row.stabilisation += 1,
                     (Some(righted), _) if t >= righted => row.standing_up += 1,
