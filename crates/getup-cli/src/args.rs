@@ -316,4 +316,11 @@ pub(crate) struct TrainArgs {
     /// --init says otherwise): the task the Python package's environments have.
     #[arg(long)]
     pub(crate) no_recipe: bool,
+    /// Start the new run from a saved policy folder (policy/, best/, results/<robot>/policy)
+    /// instead of random weights: its actor and observation normaliser, to fine-tune it under
+    /// this run's settings. The run's critics are new; the actor is held while they learn for
+    /// the first [warm_start] critic_updates updates (10000). Written to config.toml as
+    /// [warm_start] policy.
+    #[arg(long, conflicts_with = "resume")]
+    pub(crate) init_policy: Option<PathBuf>,
 }

@@ -42,6 +42,40 @@ pub struct TrainConfig {
     pub task: TaskConfig,
     pub learner: LearnerConfig,
     pub sac: SacConfig,
+    /// Beyond the paper: the saved policy a run fine-tunes (`train --init-policy`); absent, the
+    /// actor starts from random weights.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<WarmStart>,
+}
+
+/// A run that starts from a saved policy instead of random weights: to go on under other
+/// settings (a stance bonus, randomisation, a motor model) from a policy that stands already,
+/// where the policy's own run has no checkpoint left to resume.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WarmStart {
+    /// The policy folder (`policy/`, `best/`, `results/<robot>/policy`): its actor and
+    /// observation normaliser are the run's first. Read once, when the run starts.
+    pub policy: PathBuf,
+    /// Updates at the start in which the actor is held while the run's new critics (and the
+    /// temperature) learn the policy's values: a random critic would steer the actor away from
+    /// what it can do. 10 000 is 8 episodes of the recipes' 1 250 updates.
+    #[serde(default = "WarmStart::default_critic_updates")]
+    pub critic_updates: u64,
+}
+
+impl WarmStart {
+    fn default_critic_updates() -> u64 {
+        10_000
+    }
+
+    /// Starting from the policy in `policy`, with the default hold.
+    pub fn from(policy: PathBuf) -> WarmStart {
+        WarmStart {
+            policy,
+            critic_updates: WarmStart::default_critic_updates(),
+        }
+    }
 }
 
 impl TrainConfig {
@@ -76,7 +110,7 @@ pub fn read_run_config(path: &Path) -> Result<TrainConfig> {
 }
 
 /// Settings a resumed run may not change: the learner's saved state was built for them.
-const FIXED_ON_RESUME: [&str; 4] = ["robot", "seed", "learner", "sac"];
+const FIXED_ON_RESUME: [&str; 5] = ["robot", "seed", "learner", "sac", "warm_start"];
 
 /// The `[sac]` settings a resumed run may change all the same: weights of the losses, read at
 /// every update, that no saved state depends on (a second stage with more exploration, say).

@@ -142,6 +142,7 @@ pub(crate) fn code_defaults(
         } else {
             getup_rl::SacConfig::default()
         },
+        warm_start: None,
     }
 }
 
@@ -187,6 +188,15 @@ pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> 
     }
     if let Some(u) = args.updates_per_step {
         cfg.learner.updates_per_step = u;
+    }
+    if let Some(policy) = &args.init_policy {
+        // A hold the file set stays; the policy is the command line's.
+        let hold = cfg.warm_start.as_ref().map(|w| w.critic_updates);
+        let mut warm = run_config::WarmStart::from(policy.clone());
+        if let Some(hold) = hold {
+            warm.critic_updates = hold;
+        }
+        cfg.warm_start = Some(warm);
     }
     // Checked before the run folder's config.toml is written: a refused (removed) setting is
     // not written, so a later --resume would otherwise run without it, unwarned.

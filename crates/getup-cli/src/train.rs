@@ -19,6 +19,33 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::Path;
 
+/// Starts a new run's actor and normaliser from the policy of `warm`, saying what it is.
+fn warm_start(
+    learner: &mut Learner<FallRecovery>,
+    warm: &crate::run_config::WarmStart,
+    cfg: &TrainConfig,
+) -> Result<()> {
+    let meta = learner
+        .start_from_policy(&warm.policy)
+        .map_err(anyhow::Error::msg)?;
+    let trained_on = meta.task["robot"].as_str().unwrap_or("an unnamed robot");
+    eprintln!(
+        "starting from the policy {} (trained on {trained_on}); the actor is held for the first \
+         {} updates while the new critics learn",
+        warm.policy.display(),
+        warm.critic_updates
+    );
+    if trained_on != cfg.robot {
+        eprintln!(
+            "note: {} was trained on {trained_on}, this run is {}: its observations and actions \
+             have the same sizes, not necessarily the same meaning",
+            warm.policy.display(),
+            cfg.robot
+        );
+    }
+    Ok(())
+}
+
 /// When a run stops before its budget.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StopWhen {
@@ -109,6 +136,13 @@ pub fn train(
         .map_err(anyhow::Error::msg)?;
     let mut learner = Learner::new(cfg.learner_config(), cfg.sac.clone(), envs);
     let header = task_header(&cfg);
+    if let Some(warm) = &cfg.warm_start {
+        if !resume {
+            warm_start(&mut learner, warm, &cfg)?;
+        }
+        // Counted in the learner's updates, which a checkpoint keeps: a resume holds it as long.
+        learner.sac.hold_actor_until(warm.critic_updates);
+    }
 
     let mut rows = Vec::new();
     let mut wall_offset = 0.0;

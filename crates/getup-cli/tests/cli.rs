@@ -807,3 +807,87 @@ fn until_success_refuses_a_share_outside_0_1_and_a_run_without_validation_falls(
         "refused before any training"
     );
 }
+
+#[test]
+fn a_run_started_from_a_saved_policy_stands_from_its_first_episode_and_keeps_its_actor() {
+    // A1's committed policy fine-tuned in a tiny run: its first episode's test rollout and
+    // validation falls are the policy's (a random actor stands from none), and within the
+    // critics' hold the saved actor is the one it started from.
+    let (dir, cfg) = scratch_run(
+        "warm-start",
+        r#"samples_per_episode = 200
+validation_falls = 4
+validation_confirm_falls = 0
+[learner]
+num_envs = 2
+warmup_steps = 100
+updates_per_step = 0.25
+[sac]
+batch_size = 32
+replay_capacity = 5000
+"#,
+    );
+    let d = dir.to_str().unwrap();
+    let policy = concat!(env!("CARGO_MANIFEST_DIR"), "/../../results/a1/policy");
+    let args = [
+        "train",
+        "--robot",
+        "a1",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        d,
+        "--episodes",
+        "1",
+        "--init-policy",
+        policy,
+    ];
+    let out = getup(&args);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("starting from the policy") && log.contains("10000 updates"),
+        "{log}"
+    );
+    let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    let (header, row) = curve.split_once('\n').unwrap();
+    let value = |name: &str| {
+        let at = header.split(',').position(|h| h == name).unwrap();
+        row.trim().split(',').nth(at).unwrap().to_string()
+    };
+    assert!(value("updates").parse::<u64>().unwrap() > 0, "{curve}");
+    assert_eq!(value("test_success"), "true", "{curve}");
+    assert!(
+        value("validation_success").parse::<f64>().unwrap() >= 0.75,
+        "{curve}"
+    );
+    let saved = |dir: &Path| std::fs::read(dir.join("actor.safetensors")).unwrap();
+    assert!(
+        saved(&dir.join("policy")) == saved(Path::new(policy)),
+        "the held actor changed"
+    );
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(
+        config.contains("[warm_start]") && config.contains("results/a1/policy"),
+        "{config}"
+    );
+
+    // A resume keeps the policy it started from and refuses a second one.
+    let again = getup(&["train", "--out", d, "--resume", "--init-policy", policy]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    std::fs::remove_dir_all(&dir).ok();
+
+    // A policy of another network is refused, naming its file and the field.
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    std::fs::write(&cfg, text.replace("[sac]", "[sac]\nhidden = [32, 32]")).unwrap();
+    let small = getup(&args);
+    let err = String::from_utf8_lossy(&small.stderr);
+    assert!(!small.status.success(), "{err}");
+    assert!(
+        err.contains("policy.json") && err.contains("sac.hidden is [256, 256]"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(&cfg).ok();
+}

@@ -154,6 +154,11 @@ impl Policy {
         Ok(Policy { meta, sampler })
     }
 
+    /// The actor's parameters (flat, [`crate::kernel::MlpLayout`]'s order).
+    pub fn actor_params(&self) -> &[f32] {
+        self.sampler.params()
+    }
+
     /// The deterministic action's network, layer by layer (see [`ActorSampler::mean_layers`]).
     pub fn mean_layers(&self) -> Vec<(usize, usize, Vec<f32>, Vec<f32>)> {
         self.sampler.mean_layers()

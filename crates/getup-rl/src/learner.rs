@@ -3,7 +3,7 @@
 
 use crate::actor::ActorSampler;
 use crate::checkpoint::{
-    CheckpointError, PolicyMeta, TrainerState, load_checkpoint, save_checkpoint,
+    CheckpointError, Policy, PolicyMeta, TrainerState, load_checkpoint, save_checkpoint,
 };
 use crate::env::{Env, add_metrics};
 use crate::normalizer::Normalizer;
@@ -190,6 +190,52 @@ impl<E: Env> Learner<E> {
             0
         };
         Ok((meta.task, state.extra))
+    }
+
+    /// Starts this new learner's actor and observation normaliser from the saved policy in
+    /// `dir` (a `policy/` or `best/` folder): a fine-tuning under other settings. Its critics
+    /// stay this run's own, fresh ones: hold the actor while they learn ([`Sac::hold_actor_until`]).
+    /// Refuses a policy whose actor is not this run's network (sizes, hidden layers, log-std
+    /// bounds); returns its header.
+    pub fn start_from_policy(&mut self, dir: &Path) -> Result<PolicyMeta, CheckpointError> {
+        let policy = Policy::load(dir, Some((self.sac.obs_dim, self.sac.act_dim)))?;
+        let (theirs, ours) = (&policy.meta.sac, &self.sac.cfg);
+        let mismatch = [
+            (
+                "hidden",
+                format!("{:?}", theirs.hidden),
+                format!("{:?}", ours.hidden),
+            ),
+            (
+                "log_std_min",
+                theirs.log_std_min.to_string(),
+                ours.log_std_min.to_string(),
+            ),
+            (
+                "log_std_max",
+                theirs.log_std_max.to_string(),
+                ours.log_std_max.to_string(),
+            ),
+        ]
+        .into_iter()
+        .find(|(_, a, b)| a != b);
+        if let Some((field, theirs, ours)) = mismatch {
+            return Err(CheckpointError::Mismatch {
+                path: dir.join(crate::checkpoint::META_FILE),
+                message: format!(
+                    "sac.{field} is {theirs}, this run's is {ours}: the run's actor must be the \
+                     policy's network (set [sac] {field} to match)"
+                ),
+            });
+        }
+        self.sac
+            .set_actor(policy.actor_params().to_vec())
+            .map_err(|message| CheckpointError::Mismatch {
+                path: dir.join(crate::checkpoint::ACTOR_FILE),
+                message,
+            })?;
+        self.normalizer = policy.meta.normalizer.clone();
+        Ok(policy.meta)
     }
 
     /// Transitions the replay buffer still needs before updates go on after a resume without

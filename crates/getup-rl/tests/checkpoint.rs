@@ -226,3 +226,65 @@ fn a_checkpoint_without_its_replay_buffer_resumes_and_refills_it_before_updating
     assert_eq!(c.refilling(), 0);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_critics_learn() {
+    let mut a = learner_with(1, 0.05);
+    a.run(400);
+    let dir = tmp("warm-start");
+    a.save(&dir, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    let raw = [0.3f32, -0.2, 0.1, 0.0];
+    let normalised = |l: &Learner<PointMass>| {
+        let mut obs = raw.to_vec();
+        l.normalizer.apply(&mut obs);
+        obs
+    };
+    let saved_action = a.sac.act(&normalised(&a), 1, true);
+
+    // Another seed's networks, then the saved policy's actor and normaliser.
+    let mut b = learner_with(2, 0.05);
+    assert_ne!(b.sac.act(&normalised(&b), 1, true), saved_action);
+    b.start_from_policy(&dir).unwrap();
+    assert_eq!(b.normalizer, a.normalizer);
+    assert_eq!(b.sac.act(&normalised(&b), 1, true), saved_action);
+    let critic_before = b.sac.critic_params().to_vec();
+
+    // Held: the critics learn, the actor (and what is deployed) does not.
+    b.sac.hold_actor_until(60);
+    let mut batch = getup_rl::Batch::default();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    let actor_before = b.sac.actor_params().to_vec();
+    for _ in 0..60 {
+        assert!(b.sac.actor_held());
+        a.replay.sample(32, &mut rng, &mut batch);
+        b.sac.update(&batch);
+    }
+    assert_eq!(b.sac.actor_params(), &actor_before[..]);
+    assert_eq!(b.sac.deployed_params(), &actor_before[..]);
+    assert_ne!(b.sac.critic_params(), &critic_before[..]);
+    // Then the actor learns again.
+    assert!(!b.sac.actor_held());
+    a.replay.sample(32, &mut rng, &mut batch);
+    b.sac.update(&batch);
+    assert_ne!(b.sac.actor_params(), &actor_before[..]);
+
+    // Another network is refused, naming the file and the field.
+    let mut wider = Learner::new(
+        LearnerConfig {
+            num_envs: 2,
+            ..Default::default()
+        },
+        SacConfig {
+            hidden: vec![32, 32],
+            ..Default::default()
+        },
+        vec![PointMass::new(), PointMass::new()],
+    );
+    let e = wider.start_from_policy(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("policy.json") && e.contains("sac.hidden is [16, 16]") && e.contains("[32, 32]"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -226,6 +226,9 @@ pub struct Sac {
     alpha_opt: ScalarAdam,
     pub(crate) rng: ChaCha8Rng,
     pub updates: u64,
+    /// Updates before which the actor takes no step (0: none): a run started from a saved
+    /// policy lets its new critics learn that policy's values first ([`Sac::hold_actor_until`]).
+    actor_held_until: u64,
     /// Set when an update met a loss or gradient that is not finite: that update and every
     /// later one changes nothing, so no NaN reaches the parameters.
     fault: Option<String>,
@@ -265,6 +268,7 @@ impl Sac {
             alpha_opt: ScalarAdam::default(),
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5AC),
             updates: 0,
+            actor_held_until: 0,
             fault: None,
             cfg,
         }
@@ -326,6 +330,38 @@ impl Sac {
         }
         (self.actor, self.critic, self.target) = (actor, critic, target);
         Ok(())
+    }
+
+    /// Starts the actor (online and averaged) from `params`, a saved policy's, for a run that
+    /// fine-tunes it; must fit the actor's layout.
+    pub fn set_actor(&mut self, params: Vec<f32>) -> Result<(), String> {
+        let want = self.actor_layout.len();
+        if params.len() != want {
+            return Err(format!(
+                "actor: {} parameters, the network has {want}",
+                params.len()
+            ));
+        }
+        self.averaged = if self.averaged.is_empty() {
+            Vec::new()
+        } else {
+            params.clone()
+        };
+        self.actor = params;
+        Ok(())
+    }
+
+    /// Holds the actor as it is until `updates` updates have been made in all (the counter of
+    /// [`SacState`], so a resumed run holds it just as long): the critics and the temperature
+    /// learn, the actor and its average do not. A critic fresh from its random start would
+    /// otherwise pull a saved policy that stands toward whatever it guesses.
+    pub fn hold_actor_until(&mut self, updates: u64) {
+        self.actor_held_until = updates;
+    }
+
+    /// Whether the next update leaves the actor as it is.
+    pub fn actor_held(&self) -> bool {
+        self.updates < self.actor_held_until
     }
 
     pub fn state(&self) -> SacState {

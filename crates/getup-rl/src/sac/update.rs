@@ -232,11 +232,13 @@ impl Sac {
             ));
             return UpdateStats::default();
         }
-        let average = self.cfg.policy_average;
-        let averaged =
-            (average > 0.0 && !self.averaged.is_empty()).then(|| (&mut self.averaged[..], average));
-        self.actor_opt
-            .step(lr, &mut self.actor, &w.actor_grads, averaged);
+        if self.updates >= self.actor_held_until {
+            let average = self.cfg.policy_average;
+            let averaged = (average > 0.0 && !self.averaged.is_empty())
+                .then(|| (&mut self.averaged[..], average));
+            self.actor_opt
+                .step(lr, &mut self.actor, &w.actor_grads, averaged);
+        }
         let mean_logp = w.logp.iter().map(|&l| l as f64).sum::<f64>() / n as f64;
         self.finish_update(mean_logp, Followed::InTheStep);
         UpdateStats {
