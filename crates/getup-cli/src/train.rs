@@ -19,21 +19,38 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::Path;
 
-/// Starts a new run's actor and normaliser from the policy of `warm`, saying what it is.
+/// Starts a new run's actor and normaliser from the policy of `warm`, saying what it is. A
+/// policy that did not observe its PD targets goes on in a run that does (B1 stood on all feet
+/// once it saw them, docs/stance.md session 29): they are appended, read with weight 0 at first.
 fn warm_start(
     learner: &mut Learner<FallRecovery>,
     warm: &crate::run_config::WarmStart,
     cfg: &TrainConfig,
+    robot: &getup_sim::Robot,
 ) -> Result<()> {
+    let saved = getup_rl::checkpoint::read_meta(&warm.policy).map_err(anyhow::Error::msg)?;
+    let observed_targets = saved.task["task"]["observe_pd_targets"]
+        .as_bool()
+        .unwrap_or(false);
+    let layout = getup_task::ObsLayout::of(robot, &cfg.task);
+    let appended =
+        (cfg.task.observe_pd_targets && !observed_targets).then(|| getup_rl::AppendedInputs {
+            like: (layout.joint_positions..layout.joint_positions + robot.dof()).collect(),
+        });
     let meta = learner
-        .start_from_policy(&warm.policy)
+        .start_from_policy(&warm.policy, appended.as_ref())
         .map_err(anyhow::Error::msg)?;
     let trained_on = meta.task["robot"].as_str().unwrap_or("an unnamed robot");
     eprintln!(
         "starting from the policy {} (trained on {trained_on}); the actor is held for the first \
-         {} updates while the new critics learn",
+         {} updates while the new critics learn{}",
         warm.policy.display(),
-        warm.critic_updates
+        warm.critic_updates,
+        if appended.is_some() {
+            "; it did not observe its PD targets, this run does: they are appended, weighted 0"
+        } else {
+            ""
+        }
     );
     if trained_on != cfg.robot {
         eprintln!(
@@ -138,7 +155,7 @@ pub fn train(
     let header = task_header(&cfg);
     if let Some(warm) = &cfg.warm_start {
         if !resume {
-            warm_start(&mut learner, warm, &cfg)?;
+            warm_start(&mut learner, warm, &cfg, &robot)?;
         }
         // Counted in the learner's updates, which a checkpoint keeps: a resume holds it as long.
         learner.sac.hold_actor_until(warm.critic_updates);

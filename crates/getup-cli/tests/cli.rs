@@ -878,8 +878,22 @@ replay_capacity = 5000
     assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
     std::fs::remove_dir_all(&dir).ok();
 
-    // A policy of another network is refused, naming its file and the field.
+    // A run that observes its PD targets, where the policy did not: appended, weighted 0, so
+    // the first episode still stands.
     let text = std::fs::read_to_string(&cfg).unwrap();
+    std::fs::write(&cfg, format!("{text}[task]\nobserve_pd_targets = true\n")).unwrap();
+    let out = getup(&args);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("they are appended, weighted 0"), "{log}");
+    let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    let (header, row) = curve.split_once('\n').unwrap();
+    let at = header.split(',').position(|h| h == "test_success").unwrap();
+    assert_eq!(row.split(',').nth(at), Some("true"), "{curve}");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::write(&cfg, &text).unwrap();
+
+    // A policy of another network is refused, naming its file and the field.
     std::fs::write(&cfg, text.replace("[sac]", "[sac]\nhidden = [32, 32]")).unwrap();
     let small = getup(&args);
     let err = String::from_utf8_lossy(&small.stderr);

@@ -15,6 +15,30 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Inputs a run observes beyond a saved policy's, appended after them: the actor reads each with
+/// weight 0, so it acts as the policy did until it learns to use them, and normalises each with
+/// the statistics of the policy's input it is most like (a joint's PD target like its angle).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppendedInputs {
+    /// For each appended input, the policy's input whose statistics it starts with.
+    pub like: Vec<usize>,
+}
+
+impl AppendedInputs {
+    /// `actor` (an MLP whose first layer has `width` outputs) and `normalizer` with the inputs
+    /// appended.
+    fn widen(&self, actor: &mut Vec<f32>, normalizer: &mut Normalizer, width: usize) {
+        // The first layer's weight is stored a row per input: new rows go after the last one.
+        let at = normalizer.dim() * width;
+        actor.splice(at..at, std::iter::repeat_n(0.0, self.like.len() * width));
+        for &from in &self.like {
+            let (mean, m2) = (normalizer.mean[from], normalizer.m2[from]);
+            normalizer.mean.push(mean);
+            normalizer.m2.push(m2);
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LearnerConfig {
@@ -195,10 +219,16 @@ impl<E: Env> Learner<E> {
     /// Starts this new learner's actor and observation normaliser from the saved policy in
     /// `dir` (a `policy/` or `best/` folder): a fine-tuning under other settings. Its critics
     /// stay this run's own, fresh ones: hold the actor while they learn ([`Sac::hold_actor_until`]).
-    /// Refuses a policy whose actor is not this run's network (sizes, hidden layers, log-std
-    /// bounds); returns its header.
-    pub fn start_from_policy(&mut self, dir: &Path) -> Result<PolicyMeta, CheckpointError> {
-        let policy = Policy::load(dir, Some((self.sac.obs_dim, self.sac.act_dim)))?;
+    /// With `appended`, this run observes more than the policy did (inputs after the policy's);
+    /// else the sizes must be the same. Refuses a policy whose actor is not this run's network
+    /// (sizes, hidden layers, log-std bounds); returns its header.
+    pub fn start_from_policy(
+        &mut self,
+        dir: &Path,
+        appended: Option<&AppendedInputs>,
+    ) -> Result<PolicyMeta, CheckpointError> {
+        let extra = appended.map_or(0, |a| a.like.len());
+        let policy = Policy::load(dir, Some((self.sac.obs_dim - extra, self.sac.act_dim)))?;
         let (theirs, ours) = (&policy.meta.sac, &self.sac.cfg);
         let mismatch = [
             (
@@ -228,13 +258,19 @@ impl<E: Env> Learner<E> {
                 ),
             });
         }
+        let mut actor = policy.actor_params().to_vec();
+        let mut normalizer = policy.meta.normalizer.clone();
+        if let Some(appended) = appended {
+            let layout = crate::actor::actor_layout(theirs, policy.meta.obs_dim, self.sac.act_dim);
+            appended.widen(&mut actor, &mut normalizer, layout.layers()[0].1);
+        }
         self.sac
-            .set_actor(policy.actor_params().to_vec())
+            .set_actor(actor)
             .map_err(|message| CheckpointError::Mismatch {
                 path: dir.join(crate::checkpoint::ACTOR_FILE),
                 message,
             })?;
-        self.normalizer = policy.meta.normalizer.clone();
+        self.normalizer = normalizer;
         Ok(policy.meta)
     }
 
@@ -437,4 +473,46 @@ fn collect<E: Env>(
         }
         r
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actor::actor_layout;
+
+    #[test]
+    fn appended_inputs_leave_the_actions_as_they_were_and_start_with_their_model_inputs_statistics()
+    {
+        let cfg = SacConfig {
+            hidden: vec![8, 6],
+            ..Default::default()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut params = actor_layout(&cfg, 4, 2).init_uniform(&mut rng);
+        let mut normalizer = Normalizer::new(4);
+        for k in 0..50 {
+            let x = k as f32;
+            normalizer.update(&[x, 0.5 * x, -x, 2.0]);
+        }
+        let before =
+            ActorSampler::new(&cfg, 4, 2, params.clone(), 0).act(&[0.3, -0.2, 0.1, 0.7], 1, true);
+        let appended = AppendedInputs { like: vec![0, 2] };
+        let mut widened = normalizer.clone();
+        appended.widen(&mut params, &mut widened, 8);
+        assert_eq!(params.len(), actor_layout(&cfg, 6, 2).len());
+        assert_eq!(widened.dim(), 6);
+        assert_eq!(
+            (widened.mean[4], widened.m2[4]),
+            (normalizer.mean[0], normalizer.m2[0])
+        );
+        assert_eq!(
+            (widened.mean[5], widened.m2[5]),
+            (normalizer.mean[2], normalizer.m2[2])
+        );
+        let mut after = ActorSampler::new(&cfg, 6, 2, params, 0);
+        for extra in [[0.0, 0.0], [5.0, -3.0]] {
+            let obs = [0.3, -0.2, 0.1, 0.7, extra[0], extra[1]];
+            assert_eq!(after.act(&obs, 1, true), before, "appended {extra:?}");
+        }
+    }
 }

@@ -23,7 +23,7 @@ pub mod weights;
 pub use actor::ActorSampler;
 pub use checkpoint::{CheckpointError, Policy, PolicyMeta};
 pub use env::{Env, Episode, Step, run_episode, run_episodes};
-pub use learner::{CollectStats, Learner, LearnerConfig};
+pub use learner::{AppendedInputs, CollectStats, Learner, LearnerConfig};
 pub use normalizer::Normalizer;
 pub use replay::{Batch, Replay};
 pub use runner::{Budget, RunEnd, RunHooks, RunPlan, RunStart, Trained, Verdict};

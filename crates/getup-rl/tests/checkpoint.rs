@@ -245,7 +245,7 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
     // Another seed's networks, then the saved policy's actor and normaliser.
     let mut b = learner_with(2, 0.05);
     assert_ne!(b.sac.act(&normalised(&b), 1, true), saved_action);
-    b.start_from_policy(&dir).unwrap();
+    b.start_from_policy(&dir, None).unwrap();
     assert_eq!(b.normalizer, a.normalizer);
     assert_eq!(b.sac.act(&normalised(&b), 1, true), saved_action);
     let critic_before = b.sac.critic_params().to_vec();
@@ -281,7 +281,7 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
         },
         vec![PointMass::new(), PointMass::new()],
     );
-    let e = wider.start_from_policy(&dir).unwrap_err().to_string();
+    let e = wider.start_from_policy(&dir, None).unwrap_err().to_string();
     assert!(
         e.contains("policy.json") && e.contains("sac.hidden is [16, 16]") && e.contains("[32, 32]"),
         "{e}"
