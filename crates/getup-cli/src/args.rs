@@ -320,7 +320,7 @@ pub(crate) struct TrainArgs {
     /// instead of random weights: its actor and observation normaliser, to fine-tune it under
     /// this run's settings. The run's critics are new; the actor is held while they learn for
     /// the first [warm_start] critic_updates updates (10000). Written to config.toml as
-    /// [warm_start] policy.
-    #[arg(long, conflicts_with = "resume")]
+    /// [warm_start] policy; with --resume it must be the run's own (a scheduler's retry).
+    #[arg(long)]
     pub(crate) init_policy: Option<PathBuf>,
 }

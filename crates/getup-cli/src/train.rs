@@ -19,6 +19,30 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::Path;
 
+/// The policy folder a run starts from, as an absolute path (config.toml is read again from
+/// other folders: a restart, a Slurm node): `path` itself, or the `best/` or `policy/` of a run.
+fn warm_start_policy(path: &Path, out: &Path, restart: bool) -> Result<std::path::PathBuf> {
+    let dir = crate::eval::policy_dir(path);
+    if !dir.join(getup_rl::checkpoint::META_FILE).is_file() {
+        bail!(
+            "[warm_start] policy {}: no policy there (a policy/ or best/ folder, or a run folder \
+             holding one)",
+            path.display()
+        );
+    }
+    let dir = dir
+        .canonicalize()
+        .with_context(|| format!("[warm_start] policy {}", dir.display()))?;
+    if restart && out.canonicalize().is_ok_and(|out| dir.starts_with(out)) {
+        bail!(
+            "--restart would delete {}, the policy the run is to start from: copy it out of {} first",
+            dir.display(),
+            out.display()
+        );
+    }
+    Ok(dir)
+}
+
 /// Starts a new run's actor and normaliser from the policy of `warm`, saying what it is. A
 /// policy that did not observe its PD targets goes on in a run that does (B1 stood on all feet
 /// once it saw them, docs/stance.md session 29): they are appended, read with weight 0 at first.
@@ -39,7 +63,12 @@ fn warm_start(
         });
     let meta = learner
         .start_from_policy(&warm.policy, appended.as_ref())
-        .map_err(anyhow::Error::msg)?;
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "{e} (a policy that observed its PD targets cannot go on in a run that does not: \
+                 [task] observe_pd_targets)"
+            )
+        })?;
     let trained_on = meta.task["robot"].as_str().unwrap_or("an unnamed robot");
     eprintln!(
         "starting from the policy {} (trained on {trained_on}); the actor is held for the first \
@@ -90,12 +119,15 @@ pub fn train(
     let curve_path = out.join("curve.csv");
     // One process per run folder, held to the end.
     let _lock = run_folder::RunLock::acquire(out)?;
+    let mut cfg = cfg;
+    if let Some(warm) = cfg.warm_start.as_mut() {
+        warm.policy = warm_start_policy(&warm.policy, out, restart)?;
+    }
     if restart {
         run_folder::remove_run(out)?;
     }
     let has_checkpoint = run_folder::recover_checkpoint(&ckpt)?;
     let mut resume = resume;
-    let mut cfg = cfg;
     // On resume with changes: the settings the checkpoint was made with.
     let mut saved_cfg = None;
     if resume && !config_path.is_file() {
@@ -106,6 +138,19 @@ pub fn train(
         resume = false;
     } else if resume {
         let run = read_run_config(&config_path)?;
+        if let Some(asked) = &cfg.warm_start
+            && run.warm_start.as_ref().map(|w| &w.policy) != Some(&asked.policy)
+        {
+            bail!(
+                "{}: the run did not start from {} (its [warm_start]: {}); a resumed run keeps \
+                 the actor of its checkpoint",
+                config_path.display(),
+                asked.policy.display(),
+                run.warm_start
+                    .as_ref()
+                    .map_or("none".into(), |w| w.policy.display().to_string())
+            );
+        }
         cfg = match changes {
             Some(file) => {
                 let changed = changed_config(&run, file)?;

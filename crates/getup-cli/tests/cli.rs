@@ -861,7 +861,13 @@ replay_capacity = 5000
         value("validation_success").parse::<f64>().unwrap() >= 0.75,
         "{curve}"
     );
-    let saved = |dir: &Path| std::fs::read(dir.join("actor.safetensors")).unwrap();
+    // The parameters, not the file's bytes (the order of its header's entries may differ).
+    let saved = |dir: &Path| {
+        getup_rl::Policy::load(dir, None)
+            .unwrap()
+            .actor_params()
+            .to_vec()
+    };
     assert!(
         saved(&dir.join("policy")) == saved(Path::new(policy)),
         "the held actor changed"
@@ -872,10 +878,60 @@ replay_capacity = 5000
         "{config}"
     );
 
-    // A resume keeps the policy it started from and refuses a second one.
-    let again = getup(&["train", "--out", d, "--resume", "--init-policy", policy]);
-    assert!(!again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    // config.toml names the policy by its absolute path. A resume with the same --init-policy
+    // (a scheduler's retry of the same line) goes on; another policy is refused.
+    let absolute = Path::new(policy).canonicalize().unwrap();
+    assert!(config.contains(&*absolute.to_string_lossy()), "{config}");
+    getup_ok(&[
+        "train",
+        "--out",
+        d,
+        "--resume",
+        "--episodes",
+        "2",
+        "--init-policy",
+        policy,
+    ]);
+    let b1 = concat!(env!("CARGO_MANIFEST_DIR"), "/../../results/b1/policy");
+    let other = getup(&[
+        "train",
+        "--out",
+        d,
+        "--resume",
+        "--episodes",
+        "3",
+        "--init-policy",
+        b1,
+    ]);
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(
+        !other.status.success() && err.contains("did not start from"),
+        "{err}"
+    );
+    assert!(
+        saved(&dir.join("policy")) == saved(Path::new(policy)),
+        "still held at episode 2"
+    );
+    // A folder without a policy is named.
+    let robot_folder = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/a1");
+    let elsewhere = dir.with_extension("no-policy");
+    let none = getup(&[
+        "train",
+        "--robot",
+        "a1",
+        "--out",
+        elsewhere.to_str().unwrap(),
+        "--episodes",
+        "1",
+        "--init-policy",
+        robot_folder,
+    ]);
+    std::fs::remove_dir_all(&elsewhere).ok();
+    let err = String::from_utf8_lossy(&none.stderr);
+    assert!(
+        !none.status.success() && err.contains("no policy there"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 
     // A run that observes its PD targets, where the policy did not: appended, weighted 0, so

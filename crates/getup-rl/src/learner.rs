@@ -228,7 +228,24 @@ impl<E: Env> Learner<E> {
         appended: Option<&AppendedInputs>,
     ) -> Result<PolicyMeta, CheckpointError> {
         let extra = appended.map_or(0, |a| a.like.len());
-        let policy = Policy::load(dir, Some((self.sac.obs_dim - extra, self.sac.act_dim)))?;
+        let policy = Policy::load(dir, None)?;
+        let (obs, act) = (policy.meta.obs_dim, policy.meta.act_dim);
+        if (obs + extra, act) != (self.sac.obs_dim, self.sac.act_dim) {
+            return Err(CheckpointError::Mismatch {
+                path: dir.to_path_buf(),
+                message: format!(
+                    "the policy observes {obs} inputs{} and gives {act} actions, this run \
+                     observes {} and gives {}",
+                    if extra > 0 {
+                        format!(" (+{extra} appended)")
+                    } else {
+                        String::new()
+                    },
+                    self.sac.obs_dim,
+                    self.sac.act_dim
+                ),
+            });
+        }
         let (theirs, ours) = (&policy.meta.sac, &self.sac.cfg);
         let mismatch = [
             (

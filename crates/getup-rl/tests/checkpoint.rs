@@ -269,6 +269,30 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
     b.sac.update(&batch);
     assert_ne!(b.sac.actor_params(), &actor_before[..]);
 
+    // A run saved within the hold holds on after a resume just as long: the hold counts the
+    // checkpoint's updates.
+    let mut c = learner_with(2, 0.05);
+    c.start_from_policy(&dir, None).unwrap();
+    c.sac.hold_actor_until(40);
+    for _ in 0..25 {
+        a.replay.sample(32, &mut rng, &mut batch);
+        c.sac.update(&batch);
+    }
+    let mid = tmp("warm-start-mid-hold");
+    c.save(&mid, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    let mut d = learner_with(3, 0.05);
+    d.resume(&mid).unwrap();
+    d.sac.hold_actor_until(40);
+    for _ in 25..40 {
+        assert!(d.sac.actor_held());
+        a.replay.sample(32, &mut rng, &mut batch);
+        d.sac.update(&batch);
+    }
+    assert_eq!(d.sac.actor_params(), &actor_before[..]);
+    assert!(!d.sac.actor_held());
+    std::fs::remove_dir_all(&mid).ok();
+
     // Another network is refused, naming the file and the field.
     let mut wider = Learner::new(
         LearnerConfig {
@@ -284,6 +308,16 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
     let e = wider.start_from_policy(&dir, None).unwrap_err().to_string();
     assert!(
         e.contains("policy.json") && e.contains("sac.hidden is [16, 16]") && e.contains("[32, 32]"),
+        "{e}"
+    );
+    // As is one that observes less than the run, unless the inputs it lacks are appended.
+    let appended = getup_rl::AppendedInputs { like: vec![0, 1] };
+    let e = b
+        .start_from_policy(&dir, Some(&appended))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("observes 4 inputs (+2 appended)") && e.contains("this run observes 4"),
         "{e}"
     );
     std::fs::remove_dir_all(&dir).ok();
