@@ -190,12 +190,14 @@ pub(crate) fn train_config(args: &TrainArgs) -> Result<run_config::TrainConfig> 
         cfg.learner.updates_per_step = u;
     }
     if let Some(policy) = &args.init_policy {
-        // A hold the file set stays; the policy is the command line's.
-        let hold = cfg.warm_start.as_ref().map(|w| w.critic_updates);
-        let mut warm = run_config::WarmStart::from(policy.clone());
-        if let Some(hold) = hold {
-            warm.critic_updates = hold;
-        }
+        // What else the file set stays; the policy is the command line's.
+        let warm = match cfg.warm_start.take() {
+            Some(file) => run_config::WarmStart {
+                policy: policy.clone(),
+                ..file
+            },
+            None => run_config::WarmStart::from(policy.clone()),
+        };
         cfg.warm_start = Some(warm);
     }
     // Checked before the run folder's config.toml is written: a refused (removed) setting is

@@ -43,14 +43,16 @@ fn warm_start_policy(path: &Path, out: &Path, restart: bool) -> Result<std::path
     Ok(dir)
 }
 
-/// Starts a new run's actor and normaliser from the policy of `warm`, saying what it is. A
-/// policy that did not observe its PD targets goes on in a run that does (B1 stood on all feet
-/// once it saw them, docs/stance.md session 29): they are appended, read with weight 0 at first.
+/// Starts a new run's actor and normaliser from the policy of `warm` (`new`), saying what it
+/// is, and holds and anchors the actor as `warm` says (a resumed run too). A policy that did
+/// not observe its PD targets goes on in a run that does (B1 stood on all feet once it saw
+/// them, docs/stance.md session 29): they are appended, read with weight 0 at first.
 fn warm_start(
     learner: &mut Learner<FallRecovery>,
     warm: &crate::run_config::WarmStart,
     cfg: &TrainConfig,
     robot: &getup_sim::Robot,
+    new: bool,
 ) -> Result<()> {
     let saved = getup_rl::checkpoint::read_meta(&warm.policy).map_err(anyhow::Error::msg)?;
     let observed_targets = saved.task["task"]["observe_pd_targets"]
@@ -61,20 +63,36 @@ fn warm_start(
         (cfg.task.observe_pd_targets && !observed_targets).then(|| getup_rl::AppendedInputs {
             like: (layout.joint_positions..layout.joint_positions + robot.dof()).collect(),
         });
-    let meta = learner
-        .start_from_policy(&warm.policy, appended.as_ref())
+    let (actor, normalizer, meta) = learner
+        .policy_actor(&warm.policy, appended.as_ref())
         .map_err(|e| {
             anyhow::anyhow!(
                 "{e} (a policy that observed its PD targets cannot go on in a run that does not: \
                  [task] observe_pd_targets)"
             )
         })?;
+    // Counted in the learner's updates, which a checkpoint keeps: a resume holds it as long.
+    learner.sac.hold_actor_until(warm.critic_updates);
+    learner
+        .sac
+        .anchor_to(actor.clone(), warm.anchor)
+        .map_err(anyhow::Error::msg)?;
+    if !new {
+        return Ok(());
+    }
+    learner.sac.set_actor(actor).map_err(anyhow::Error::msg)?;
+    learner.normalizer = normalizer;
     let trained_on = meta.task["robot"].as_str().unwrap_or("an unnamed robot");
     eprintln!(
         "starting from the policy {} (trained on {trained_on}); the actor is held for the first \
-         {} updates while the new critics learn{}",
+         {} updates while the new critics learn{}{}",
         warm.policy.display(),
         warm.critic_updates,
+        if warm.anchor > 0.0 {
+            format!(", then kept near the policy (anchor {})", warm.anchor)
+        } else {
+            String::new()
+        },
         if appended.is_some() {
             "; it did not observe its PD targets, this run does: they are appended, weighted 0"
         } else {
@@ -199,11 +217,7 @@ pub fn train(
     let mut learner = Learner::new(cfg.learner_config(), cfg.sac.clone(), envs);
     let header = task_header(&cfg);
     if let Some(warm) = &cfg.warm_start {
-        if !resume {
-            warm_start(&mut learner, warm, &cfg, &robot)?;
-        }
-        // Counted in the learner's updates, which a checkpoint keeps: a resume holds it as long.
-        learner.sac.hold_actor_until(warm.critic_updates);
+        warm_start(&mut learner, warm, &cfg, &robot, !resume)?;
     }
 
     let mut rows = Vec::new();

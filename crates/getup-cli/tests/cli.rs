@@ -846,7 +846,9 @@ replay_capacity = 5000
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
     assert!(
-        log.contains("starting from the policy") && log.contains("10000 updates"),
+        log.contains("starting from the policy")
+            && log.contains("10000 updates")
+            && log.contains("(anchor 1)"),
         "{log}"
     );
     let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();

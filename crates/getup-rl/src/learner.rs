@@ -220,13 +220,31 @@ impl<E: Env> Learner<E> {
     /// `dir` (a `policy/` or `best/` folder): a fine-tuning under other settings. Its critics
     /// stay this run's own, fresh ones: hold the actor while they learn ([`Sac::hold_actor_until`]).
     /// With `appended`, this run observes more than the policy did (inputs after the policy's);
-    /// else the sizes must be the same. Refuses a policy whose actor is not this run's network
-    /// (sizes, hidden layers, log-std bounds); returns its header.
+    /// else the sizes must be the same. Returns the policy's header.
     pub fn start_from_policy(
         &mut self,
         dir: &Path,
         appended: Option<&AppendedInputs>,
     ) -> Result<PolicyMeta, CheckpointError> {
+        let (actor, normalizer, meta) = self.policy_actor(dir, appended)?;
+        self.sac
+            .set_actor(actor)
+            .map_err(|message| CheckpointError::Mismatch {
+                path: dir.join(crate::checkpoint::ACTOR_FILE),
+                message,
+            })?;
+        self.normalizer = normalizer;
+        Ok(meta)
+    }
+
+    /// The actor and normaliser of the saved policy in `dir` as this learner's network takes
+    /// them (inputs `appended` where given), and its header; refuses a policy whose actor is not
+    /// this run's network (sizes, hidden layers, log-std bounds).
+    pub fn policy_actor(
+        &self,
+        dir: &Path,
+        appended: Option<&AppendedInputs>,
+    ) -> Result<(Vec<f32>, Normalizer, PolicyMeta), CheckpointError> {
         let extra = appended.map_or(0, |a| a.like.len());
         let policy = Policy::load(dir, None)?;
         let (obs, act) = (policy.meta.obs_dim, policy.meta.act_dim);
@@ -281,14 +299,7 @@ impl<E: Env> Learner<E> {
             let layout = crate::actor::actor_layout(theirs, policy.meta.obs_dim, self.sac.act_dim);
             appended.widen(&mut actor, &mut normalizer, layout.layers()[0].1);
         }
-        self.sac
-            .set_actor(actor)
-            .map_err(|message| CheckpointError::Mismatch {
-                path: dir.join(crate::checkpoint::ACTOR_FILE),
-                message,
-            })?;
-        self.normalizer = normalizer;
-        Ok(policy.meta)
+        Ok((actor, normalizer, policy.meta))
     }
 
     /// Transitions the replay buffer still needs before updates go on after a resume without

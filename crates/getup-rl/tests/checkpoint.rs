@@ -269,6 +269,29 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
     b.sac.update(&batch);
     assert_ne!(b.sac.actor_params(), &actor_before[..]);
 
+    // Anchored to the saved actor, a run's actor stays near it where a free one wanders off.
+    let drift = |anchor: f64| {
+        let mut l = learner_with(2, 0.0);
+        l.start_from_policy(&dir, None).unwrap();
+        let start = l.sac.actor_params().to_vec();
+        l.sac.anchor_to(start.clone(), anchor).unwrap();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        let mut batch = getup_rl::Batch::default();
+        for _ in 0..200 {
+            a.replay.sample(32, &mut rng, &mut batch);
+            l.sac.update(&batch);
+        }
+        let obs = normalised(&l);
+        let mut at_start = getup_rl::ActorSampler::new(&l.sac.cfg, 4, 2, start, 0);
+        let (now, then) = (l.sac.act(&obs, 1, true), at_start.act(&obs, 1, true));
+        now.iter()
+            .zip(&then)
+            .map(|(x, y)| (x - y).abs())
+            .sum::<f32>()
+    };
+    let (free, anchored) = (drift(0.0), drift(100.0));
+    assert!(anchored < 0.25 * free, "anchored {anchored}, free {free}");
+
     // A run saved within the hold holds on after a resume just as long: the hold counts the
     // checkpoint's updates.
     let mut c = learner_with(2, 0.05);

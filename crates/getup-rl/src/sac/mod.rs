@@ -229,6 +229,9 @@ pub struct Sac {
     /// Updates before which the actor takes no step (0: none): a run started from a saved
     /// policy lets its new critics learn that policy's values first ([`Sac::hold_actor_until`]).
     actor_held_until: u64,
+    /// A run started from a saved policy may keep its actor's mean near that policy's:
+    /// (the policy's parameters, the weight of the loss) ([`Sac::anchor_to`]).
+    pub(crate) anchor: Option<(Vec<f32>, f32)>,
     /// Set when an update met a loss or gradient that is not finite: that update and every
     /// later one changes nothing, so no NaN reaches the parameters.
     fault: Option<String>,
@@ -269,6 +272,7 @@ impl Sac {
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5AC),
             updates: 0,
             actor_held_until: 0,
+            anchor: None,
             fault: None,
             cfg,
         }
@@ -357,6 +361,22 @@ impl Sac {
     /// otherwise pull a saved policy that stands toward whatever it guesses.
     pub fn hold_actor_until(&mut self, updates: u64) {
         self.actor_held_until = updates;
+    }
+
+    /// Adds `weight` x mean |mu(s) - mu_0(s)|^2 to the actor's loss, mu_0 the mean of the actor
+    /// with `params` (a saved policy's, the run's start): a fine-tuning learns from its new
+    /// critics without leaving the policy it began from faster than they learn (TD3+BC's
+    /// behaviour term, with the saved policy in place of a data set). 0: none.
+    pub fn anchor_to(&mut self, params: Vec<f32>, weight: f64) -> Result<(), String> {
+        let want = self.actor_layout.len();
+        if params.len() != want {
+            return Err(format!(
+                "anchor: {} parameters, the actor has {want}",
+                params.len()
+            ));
+        }
+        self.anchor = (weight > 0.0).then_some((params, weight as f32));
+        Ok(())
     }
 
     /// Whether the next update leaves the actor as it is.

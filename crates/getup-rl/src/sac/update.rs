@@ -8,6 +8,7 @@ use super::*;
 #[derive(Debug, Default, Clone)]
 pub(super) struct Workspace {
     actor: Tape,
+    anchor: Tape,
     q1: Tape,
     q2: Tape,
     eps: Vec<f32>,
@@ -195,7 +196,11 @@ impl Sac {
         let lambda = self.cfg.smoothing as f32;
         let (lo, hi) = bounds;
         w.grad_out.resize(n * 2 * a, 0.0);
-        let (mut policy_term, mut smoothing) = (0.0f64, 0.0f64);
+        let (mut policy_term, mut smoothing, mut anchoring) = (0.0f64, 0.0f64, 0.0f64);
+        let anchor_weight = self.anchor.as_ref().map_or(0.0, |(_, weight)| *weight);
+        if let Some((anchor, _)) = &self.anchor {
+            kernel::forward(al, anchor, n, &mut w.anchor, |x| x.copy_from_slice(&b.obs));
+        }
         for r in 0..n {
             policy_term += (alpha * w.logp[r] - w.q_min[r]) as f64;
             for j in 0..a {
@@ -210,10 +215,16 @@ impl Sac {
                 let grad_log_std = grad_u * w.std[k] * w.eps[k] - alpha / nf;
                 let t = w.tanh_raw[k];
                 w.grad_out[r * 2 * a + j] = grad_u + lambda * 2.0 * diff / nf;
+                if anchor_weight > 0.0 {
+                    let off = mean - w.anchor.output[r * 2 * a + j];
+                    anchoring += (off * off) as f64;
+                    w.grad_out[r * 2 * a + j] += anchor_weight * 2.0 * off / nf;
+                }
                 w.grad_out[r * 2 * a + a + j] = grad_log_std * 0.5 * (hi - lo) * (1.0 - t * t);
             }
         }
         let (policy_term, smoothing) = (policy_term / n as f64, smoothing / n as f64);
+        let anchoring = anchoring / n as f64;
         w.actor_grads.resize(al.len(), 0.0);
         kernel::backward(
             al,
@@ -243,7 +254,9 @@ impl Sac {
         self.finish_update(mean_logp, Followed::InTheStep);
         UpdateStats {
             critic_loss,
-            actor_loss: policy_term + self.cfg.smoothing * smoothing,
+            actor_loss: policy_term
+                + self.cfg.smoothing * smoothing
+                + anchor_weight as f64 * anchoring,
             smoothing_loss: smoothing,
             alpha: alpha as f64,
             entropy: -mean_logp,
