@@ -62,8 +62,8 @@ pub struct WarmStart {
     /// what it can do. 10 000 is 8 episodes of the recipes' 1 250 updates.
     #[serde(default = "WarmStart::default_critic_updates")]
     pub critic_updates: u64,
-    /// Weight of a loss on the actor's mean's distance from the saved policy's (squared, pre-
-    /// tanh, per action, mean over the batch). Without it a fine-tuned policy follows its new
+    /// Weight of a loss on the actor's outputs' distance from the saved policy's (squared, the
+    /// pre-tanh mean and the raw log-std of each action, mean over the batch). Without it a fine-tuned policy follows its new
     /// critics' first guesses away from what it could do: Valkyrie's committed policy stood
     /// from 0 of 8 validation falls 2 500 updates after the hold (three runs), with 1 or 10
     /// from 88-100 % for the 10 episodes after (docs/stance.md, session 33).

@@ -269,7 +269,8 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
     b.sac.update(&batch);
     assert_ne!(b.sac.actor_params(), &actor_before[..]);
 
-    // Anchored to the saved actor, a run's actor stays near it where a free one wanders off.
+    // Anchored to the saved actor, a run's actor stays near it (its means and its spread)
+    // where a free one wanders off.
     let drift = |anchor: f64| {
         let mut l = learner_with(2, 0.0);
         l.start_from_policy(&dir, None).unwrap();
@@ -281,16 +282,28 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
             a.replay.sample(32, &mut rng, &mut batch);
             l.sac.update(&batch);
         }
+        // The network's raw outputs on an observation: each action's mean, then its log-std.
         let obs = normalised(&l);
-        let mut at_start = getup_rl::ActorSampler::new(&l.sac.cfg, 4, 2, start, 0);
-        let (now, then) = (l.sac.act(&obs, 1, true), at_start.act(&obs, 1, true));
-        now.iter()
-            .zip(&then)
-            .map(|(x, y)| (x - y).abs())
-            .sum::<f32>()
+        let layout = getup_rl::actor::actor_layout(&l.sac.cfg, 4, 2);
+        let outputs = |params: &[f32]| {
+            let mut tape = getup_rl::kernel::Tape::default();
+            getup_rl::kernel::forward(&layout, params, 1, &mut tape, |x| x.copy_from_slice(&obs));
+            tape.output
+        };
+        let (now, then) = (outputs(l.sac.actor_params()), outputs(&start));
+        let off =
+            |range: std::ops::Range<usize>| range.map(|k| (now[k] - then[k]).abs()).sum::<f32>();
+        (off(0..2), off(2..4))
     };
     let (free, anchored) = (drift(0.0), drift(100.0));
-    assert!(anchored < 0.25 * free, "anchored {anchored}, free {free}");
+    assert!(
+        anchored.0 < 0.25 * free.0,
+        "mean: anchored {anchored:?}, free {free:?}"
+    );
+    assert!(
+        anchored.1 < 0.25 * free.1,
+        "spread: anchored {anchored:?}, free {free:?}"
+    );
 
     // A run saved within the hold holds on after a resume just as long: the hold counts the
     // checkpoint's updates.

@@ -363,10 +363,11 @@ impl Sac {
         self.actor_held_until = updates;
     }
 
-    /// Adds `weight` x mean |mu(s) - mu_0(s)|^2 to the actor's loss, mu_0 the mean of the actor
-    /// with `params` (a saved policy's, the run's start): a fine-tuning learns from its new
-    /// critics without leaving the policy it began from faster than they learn (TD3+BC's
-    /// behaviour term, with the saved policy in place of a data set). 0: none.
+    /// Adds `weight` x the mean squared distance of the actor's outputs (the pre-tanh mean and
+    /// the raw log-std of every action) from those of the actor with `params` (a saved
+    /// policy's, the run's start) to the actor's loss: a fine-tuning learns from its new critics
+    /// without leaving the policy it began from faster than they learn (TD3+BC's behaviour term,
+    /// with the saved policy in place of a data set). 0: none.
     pub fn anchor_to(&mut self, params: Vec<f32>, weight: f64) -> Result<(), String> {
         let want = self.actor_layout.len();
         if params.len() != want {

@@ -221,6 +221,14 @@ impl Sac {
                     w.grad_out[r * 2 * a + j] += anchor_weight * 2.0 * off / nf;
                 }
                 w.grad_out[r * 2 * a + a + j] = grad_log_std * 0.5 * (hi - lo) * (1.0 - t * t);
+                if anchor_weight > 0.0 {
+                    // The log-std's raw output too: the anchor keeps the saved policy's spread,
+                    // which an entropy bonus still at its start would widen at once.
+                    let k = r * 2 * a + a + j;
+                    let off = w.actor.output[k] - w.anchor.output[k];
+                    anchoring += (off * off) as f64;
+                    w.grad_out[k] += anchor_weight * 2.0 * off / nf;
+                }
             }
         }
         let (policy_term, smoothing) = (policy_term / n as f64, smoothing / n as f64);
