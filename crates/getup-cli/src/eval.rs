@@ -290,6 +290,13 @@ pub struct StanceMisses {
     /// The joint most often furthest from standing in those runs, how often, and its mean
     /// offset there (rad).
     pub worst_joint: Option<(String, usize, f64)>,
+    /// Mean over those runs of the joints beyond the tolerance: one arm held out, or a
+    /// whole other posture (which the stance-shaped bonus, an RBF of the rms offsets, pays
+    /// next to nothing).
+    pub joints_beyond: f64,
+    /// Mean rms offsets from standing of the joints and of their PD targets (rad).
+    pub joint_rms: f64,
+    pub target_rms: f64,
 }
 
 impl StanceMisses {
@@ -322,7 +329,20 @@ impl StanceMisses {
             .max_by_key(|(_, w)| w.0)
             .map(|(j, w)| (joint_names[j].clone(), w.0, w.1 / w.0 as f64));
         let s = |r: &&&RunResult| r.last_state;
+        let mean = |value: &dyn Fn(&RunResult) -> f64| {
+            missed.iter().map(|r| value(r)).sum::<f64>() / missed.len().max(1) as f64
+        };
+        let beyond = |r: &RunResult| {
+            r.last_joints
+                .iter()
+                .zip(standing)
+                .filter(|(q, s)| (*q - *s).abs() > STANCE_JOINT_TOLERANCE)
+                .count() as f64
+        };
         StanceMisses {
+            joints_beyond: mean(&beyond),
+            joint_rms: mean(&|r| r.last_state.joint_rms),
+            target_rms: mean(&|r| r.last_state.target_rms),
             runs: missed.len(),
             foot_up: missed.iter().filter(|r| !s(r).all_feet_down).count(),
             joint_off: missed
@@ -483,5 +503,8 @@ mod tests {
         let (joint, n, mean) = m.worst_joint.unwrap();
         assert_eq!((joint.as_str(), n), ("knee", 3));
         assert!((mean - 1.6 / 3.0).abs() < 1e-9, "{mean}");
+        // One joint beyond 0.35 rad in three of the four misses, none in the fourth.
+        assert!((m.joints_beyond - 0.75).abs() < 1e-9, "{}", m.joints_beyond);
+        assert!((m.joint_rms - (0.6 + 0.8 + 0.5 + 0.2) / 4.0).abs() < 1e-9);
     }
 }

@@ -277,6 +277,16 @@ fn run(cli: Cli) -> Result<()> {
                             "; furthest from standing: {j} in {n} ({d:.2} rad on average)"
                         ))
                 );
+                println!(
+                    "{}: in those {} stands, on average {:.1} joints beyond {:.2} rad; rms offset \
+                     from standing of the joints {:.2} rad, of their PD targets {:.2} rad",
+                    summary.robot,
+                    m.runs,
+                    m.joints_beyond,
+                    getup_task::stance::STANCE_JOINT_TOLERANCE,
+                    m.joint_rms,
+                    m.target_rms
+                );
             }
             if summary.unstable > 0 {
                 let seeds: Vec<String> = summary
