@@ -69,6 +69,10 @@ pub struct WarmStart {
     /// from 88-100 % for the 10 episodes after (docs/stance.md, session 33).
     #[serde(default = "WarmStart::default_anchor")]
     pub anchor: f64,
+    /// Updates over which the anchor's weight falls linearly to 0 once the hold has ended
+    /// (0: it stays): to let a fine-tuning go far from the policy once its critics know it.
+    #[serde(default)]
+    pub anchor_fade_updates: u64,
 }
 
 impl WarmStart {
@@ -86,6 +90,7 @@ impl WarmStart {
             policy,
             critic_updates: WarmStart::default_critic_updates(),
             anchor: WarmStart::default_anchor(),
+            anchor_fade_updates: 0,
         }
     }
 }

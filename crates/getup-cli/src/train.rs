@@ -77,6 +77,9 @@ fn warm_start(
         .sac
         .anchor_to(actor.clone(), warm.anchor)
         .map_err(anyhow::Error::msg)?;
+    learner
+        .sac
+        .fade_anchor(warm.critic_updates, warm.anchor_fade_updates);
     if !new {
         return Ok(());
     }
@@ -89,7 +92,15 @@ fn warm_start(
         warm.policy.display(),
         warm.critic_updates,
         if warm.anchor > 0.0 {
-            format!(", then kept near the policy (anchor {})", warm.anchor)
+            format!(
+                ", then kept near the policy (anchor {}{})",
+                warm.anchor,
+                if warm.anchor_fade_updates > 0 {
+                    format!(", fading to 0 over {} updates", warm.anchor_fade_updates)
+                } else {
+                    String::new()
+                }
+            )
         } else {
             String::new()
         },

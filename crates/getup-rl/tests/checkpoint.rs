@@ -305,6 +305,15 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
         "spread: anchored {anchored:?}, free {free:?}"
     );
 
+    // A fading anchor: full until its start, half-way down in the middle, gone at its end.
+    let mut f = learner_with(2, 0.0);
+    f.sac.anchor_to(f.sac.actor_params().to_vec(), 2.0).unwrap();
+    f.sac.fade_anchor(100, 100);
+    for (updates, weight) in [(0, 2.0), (100, 2.0), (150, 1.0), (200, 0.0), (900, 0.0)] {
+        f.sac.updates = updates;
+        assert_eq!(f.sac.anchor_weight(), weight, "at update {updates}");
+    }
+
     // A run saved within the hold holds on after a resume just as long: the hold counts the
     // checkpoint's updates.
     let mut c = learner_with(2, 0.05);

@@ -232,6 +232,9 @@ pub struct Sac {
     /// A run started from a saved policy may keep its actor's mean near that policy's:
     /// (the policy's parameters, the weight of the loss) ([`Sac::anchor_to`]).
     pub(crate) anchor: Option<(Vec<f32>, f32)>,
+    /// The anchor's weight falls linearly to 0 over `.1` updates from update `.0` (none: it
+    /// stays) ([`Sac::fade_anchor`]).
+    anchor_fade: Option<(u64, u64)>,
     /// Set when an update met a loss or gradient that is not finite: that update and every
     /// later one changes nothing, so no NaN reaches the parameters.
     fault: Option<String>,
@@ -273,6 +276,7 @@ impl Sac {
             updates: 0,
             actor_held_until: 0,
             anchor: None,
+            anchor_fade: None,
             fault: None,
             cfg,
         }
@@ -378,6 +382,28 @@ impl Sac {
         }
         self.anchor = (weight > 0.0).then_some((params, weight as f32));
         Ok(())
+    }
+
+    /// Lets the anchor's weight fall linearly from its full value at update `from` to 0 at
+    /// `from + over` (counted like the hold, so a resume fades it the same): a fine-tuning that
+    /// must go far from the saved policy (a whole other posture) is held near it only while its
+    /// critics are new.
+    pub fn fade_anchor(&mut self, from: u64, over: u64) {
+        self.anchor_fade = (over > 0).then_some((from, over));
+    }
+
+    /// The anchor's weight in the next update (0: no anchor).
+    pub fn anchor_weight(&self) -> f32 {
+        let Some((_, weight)) = &self.anchor else {
+            return 0.0;
+        };
+        match self.anchor_fade {
+            Some((from, over)) => {
+                let gone = self.updates.saturating_sub(from) as f64 / over as f64;
+                weight * (1.0 - gone).clamp(0.0, 1.0) as f32
+            }
+            None => *weight,
+        }
     }
 
     /// Whether the next update leaves the actor as it is.

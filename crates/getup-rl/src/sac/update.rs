@@ -96,6 +96,7 @@ impl Sac {
 
     pub(super) fn hand_written_update(&mut self, b: &Batch) -> UpdateStats {
         let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
+        let anchor_weight = self.anchor_weight();
         let alpha = self.alpha() as f32;
         let bounds = (self.cfg.log_std_min as f32, self.cfg.log_std_max as f32);
         let (al, cl) = (&self.actor_layout, &self.critic_layout);
@@ -197,8 +198,7 @@ impl Sac {
         let (lo, hi) = bounds;
         w.grad_out.resize(n * 2 * a, 0.0);
         let (mut policy_term, mut smoothing, mut anchoring) = (0.0f64, 0.0f64, 0.0f64);
-        let anchor_weight = self.anchor.as_ref().map_or(0.0, |(_, weight)| *weight);
-        if let Some((anchor, _)) = &self.anchor {
+        if let Some((anchor, _)) = self.anchor.as_ref().filter(|_| anchor_weight > 0.0) {
             kernel::forward(al, anchor, n, &mut w.anchor, |x| x.copy_from_slice(&b.obs));
         }
         for r in 0..n {
