@@ -96,7 +96,12 @@ impl Sac {
 
     pub(super) fn hand_written_update(&mut self, b: &Batch) -> UpdateStats {
         let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
-        let anchor_weight = self.anchor_weight();
+        // No anchor while the actor is held: it would move nothing.
+        let anchor_weight = if self.actor_held() {
+            0.0
+        } else {
+            self.anchor_weight()
+        };
         let alpha = self.alpha() as f32;
         let bounds = (self.cfg.log_std_min as f32, self.cfg.log_std_max as f32);
         let (al, cl) = (&self.actor_layout, &self.critic_layout);
@@ -243,7 +248,7 @@ impl Sac {
             None,
             &mut w.scratch,
         );
-        if !policy_term.is_finite() || !w.actor_grads.iter().all(|g| g.is_finite()) {
+        if !(policy_term + anchoring).is_finite() || !w.actor_grads.iter().all(|g| g.is_finite()) {
             // The critics took this update's step already; the actor and the rest do not.
             self.fault = Some(format!(
                 "update {}: the actor loss or its gradient is not finite (loss {policy_term})",
