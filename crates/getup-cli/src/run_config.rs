@@ -73,6 +73,21 @@ pub struct WarmStart {
     /// (0: it stays): to let a fine-tuning go far from the policy once its critics know it.
     #[serde(default)]
     pub anchor_fade_updates: u64,
+    /// FNV-1a of the policy's actor file when the run started (getup writes it): a resume reads
+    /// the anchor (and the inputs to append) from the policy again, so it refuses one that has
+    /// changed since (a running run's `best/`, say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actor_checksum: Option<String>,
+}
+
+/// The FNV-1a hash of the actor file of the policy in `dir`, in hex.
+pub fn actor_checksum(dir: &Path) -> Result<String> {
+    let path = dir.join(getup_rl::checkpoint::ACTOR_FILE);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    Ok(format!("{hash:016x}"))
 }
 
 impl WarmStart {
@@ -91,6 +106,7 @@ impl WarmStart {
             critic_updates: WarmStart::default_critic_updates(),
             anchor: WarmStart::default_anchor(),
             anchor_fade_updates: 0,
+            actor_checksum: None,
         }
     }
 }

@@ -54,6 +54,14 @@ fn warm_start(
     robot: &getup_sim::Robot,
     new: bool,
 ) -> Result<()> {
+    let now = crate::run_config::actor_checksum(&warm.policy)?;
+    if let Some(then) = warm.actor_checksum.as_ref().filter(|then| **then != now) {
+        bail!(
+            "[warm_start] policy {}: its actor has changed since the run started (checksum {then}, \
+             now {now}); the run reads its anchor from it: restore that policy, or start a new run",
+            warm.policy.display()
+        );
+    }
     let saved = getup_rl::checkpoint::read_meta(&warm.policy).map_err(anyhow::Error::msg)?;
     let observed_targets = saved.task["task"]["observe_pd_targets"]
         .as_bool()
@@ -151,6 +159,7 @@ pub fn train(
     let mut cfg = cfg;
     if let Some(warm) = cfg.warm_start.as_mut() {
         warm.policy = warm_start_policy(&warm.policy, out, restart)?;
+        warm.actor_checksum = Some(crate::run_config::actor_checksum(&warm.policy)?);
     }
     if restart {
         run_folder::remove_run(out)?;

@@ -951,6 +951,24 @@ replay_capacity = 5000
     std::fs::remove_dir_all(&dir).ok();
     std::fs::write(&cfg, &text).unwrap();
 
+    // A resume reads the anchor from the policy again: one changed since the start is refused.
+    let copy = dir.with_extension("policy-copy");
+    copy_dir(Path::new(policy), &copy);
+    let copied = ["--init-policy", copy.to_str().unwrap()];
+    getup_ok(&[&args[..args.len() - 2], &copied[..]].concat());
+    let mut actor = std::fs::read(copy.join("actor.safetensors")).unwrap();
+    let last = actor.len() - 1;
+    actor[last] ^= 1;
+    std::fs::write(copy.join("actor.safetensors"), actor).unwrap();
+    let changed = getup(&["train", "--out", d, "--resume", "--episodes", "2"]);
+    let err = String::from_utf8_lossy(&changed.stderr);
+    assert!(
+        !changed.status.success() && err.contains("has changed since"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&copy).ok();
+
     // A policy of another network is refused, naming its file and the field.
     std::fs::write(&cfg, text.replace("[sac]", "[sac]\nhidden = [32, 32]")).unwrap();
     let small = getup(&args);
