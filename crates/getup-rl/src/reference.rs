@@ -262,16 +262,26 @@ impl Sac {
         // Actor: alpha log pi - min Q(s, a~pi) + lambda |mu - atanh(q_measured)|^2.
         let (mean, raw) = actor.forward(obs.clone());
         Sac::noise_into(&mut self.rng, &mut eps, n * a);
-        let log_std = bound_log_std(raw, lo, hi);
+        let log_std = bound_log_std(raw.clone(), lo, hi);
         let (pi_a, logp) = tanh_gaussian_sample(mean.clone(), log_std, tensor(&eps, n, a, &dev));
-        let q_pi = critic.no_grad().min_q(obs, pi_a);
+        let q_pi = critic.no_grad().min_q(obs.clone(), pi_a);
         let pre_squashed: Vec<f32> = b.reference.iter().map(|&q| pre_squash(q)).collect();
         let reference = tensor(&pre_squashed, n, a, &dev);
         // Compared before the squash: mu against atanh(q). On tanh(mu) the gradient vanishes once
         // the mean saturates, and a saturated policy (joints pinned at their limits) never returns.
-        let smoothing = (mean - reference).square().sum_dim(1).mean();
-        let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean()
+        let smoothing = (mean.clone() - reference).square().sum_dim(1).mean();
+        let mut actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean()
             + smoothing.clone().mul_scalar(self.cfg.smoothing);
+        // The anchor: both outputs of every action against a frozen actor's (the hold is the
+        // hand-written update's alone).
+        let anchor_weight = self.anchor_weight() as f64;
+        if let Some((params, _)) = self.anchor.as_ref().filter(|_| anchor_weight > 0.0) {
+            let frozen = unflatten(Actor::new(d, a, &self.cfg.hidden, &dev), params).no_grad();
+            let (anchor_mean, anchor_raw) = frozen.forward(obs.clone());
+            let anchoring = (mean - anchor_mean).square().sum_dim(1).mean()
+                + (raw - anchor_raw).square().sum_dim(1).mean();
+            actor_loss = actor_loss + anchoring.mul_scalar(anchor_weight);
+        }
         let actor_loss_value = actor_loss.clone().into_scalar::<f32>() as f64;
         let mut grads = actor_loss.backward();
         let actor = adamw_step(&mut self.actor_opt, lr, actor, &mut grads);
@@ -310,6 +320,17 @@ mod tests {
 
     #[test]
     fn hand_written_update_matches_autodiff() {
+        matches_autodiff(0.0);
+    }
+
+    #[test]
+    fn hand_written_update_with_an_anchor_matches_autodiff() {
+        matches_autodiff(0.5);
+    }
+
+    /// Six hand-written updates against burn's autodiff, with an anchor of `anchor`'s weight to
+    /// an actor away from the agents' own (0: none).
+    fn matches_autodiff(anchor: f64) {
         // Non-zero references and terminals, a smoothing weight large enough to matter, and a
         // learning rate that moves the networks visibly, so every gradient term shows.
         let cfg = SacConfig {
@@ -322,6 +343,16 @@ mod tests {
         let (d, a, n) = (5, 3, 48);
         let b = batch(n, d, a);
         let (mut fast, mut reference) = (Sac::new(cfg.clone(), d, a, 3), Sac::new(cfg, d, a, 3));
+        if anchor > 0.0 {
+            let away: Vec<f32> = fast
+                .actor_params()
+                .iter()
+                .enumerate()
+                .map(|(i, p)| 0.8 * p + 0.02 * ((i % 7) as f32 - 3.0))
+                .collect();
+            fast.anchor_to(away.clone(), anchor).unwrap();
+            reference.anchor_to(away, anchor).unwrap();
+        }
         let close = |x: &[f32], y: &[f32], what: &str| {
             assert_eq!(x.len(), y.len(), "{what}");
             let scale = y.iter().map(|v| v.abs()).fold(0.0f32, f32::max);
