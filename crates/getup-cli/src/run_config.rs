@@ -63,14 +63,15 @@ pub struct WarmStart {
     #[serde(default = "WarmStart::default_critic_updates")]
     pub critic_updates: u64,
     /// Weight of a loss on the actor's outputs' distance from the saved policy's (squared, the
-    /// pre-tanh mean and the raw log-std of each action, mean over the batch). Without it a fine-tuned policy follows its new
-    /// critics' first guesses away from what it could do: Valkyrie's committed policy stood
-    /// from 0 of 8 validation falls 2 500 updates after the hold (three runs), with 1 or 10
-    /// from 88-100 % for the 10 episodes after (docs/stance.md, session 33).
+    /// pre-tanh mean and the raw log-std of each action, mean over the batch). Without it a
+    /// fine-tuned policy follows its new critics' first guesses away from what it could do:
+    /// Valkyrie's committed policy stood from 0 of 8 validation falls 2 500 updates after the
+    /// hold (three runs), with 1 or 10 from 88-100 % for the 10 episodes after (docs/stance.md,
+    /// session 33).
     #[serde(default = "WarmStart::default_anchor")]
     pub anchor: f64,
     /// Updates over which the anchor's weight falls linearly to 0 once the hold has ended
-    /// (0: it stays): to let a fine-tuning go far from the policy once its critics know it.
+    /// (0: it stays). On Valkyrie the policy fell again at the fade's end (session 33).
     #[serde(default)]
     pub anchor_fade_updates: u64,
     /// FNV-1a of the policy's actor file when the run started (getup writes it): a resume reads

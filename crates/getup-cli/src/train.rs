@@ -71,14 +71,16 @@ fn warm_start(
         (cfg.task.observe_pd_targets && !observed_targets).then(|| getup_rl::AppendedInputs {
             like: (layout.joint_positions..layout.joint_positions + robot.dof()).collect(),
         });
+    if observed_targets && !cfg.task.observe_pd_targets {
+        bail!(
+            "[warm_start] policy {} observed its PD targets: the run must too ([task] \
+             observe_pd_targets = true)",
+            warm.policy.display()
+        );
+    }
     let (actor, normalizer, meta) = learner
         .policy_actor(&warm.policy, appended.as_ref())
-        .map_err(|e| {
-            anyhow::anyhow!(
-                "{e} (a policy that observed its PD targets cannot go on in a run that does not: \
-                 [task] observe_pd_targets)"
-            )
-        })?;
+        .map_err(anyhow::Error::msg)?;
     // Counted in the learner's updates, which a checkpoint keeps: a resume holds it as long.
     learner.sac.hold_actor_until(warm.critic_updates);
     learner

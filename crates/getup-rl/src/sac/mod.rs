@@ -229,7 +229,7 @@ pub struct Sac {
     /// Updates before which the actor takes no step (0: none): a run started from a saved
     /// policy lets its new critics learn that policy's values first ([`Sac::hold_actor_until`]).
     actor_held_until: u64,
-    /// A run started from a saved policy may keep its actor's mean near that policy's:
+    /// A run started from a saved policy may keep its actor's outputs near that policy's:
     /// (the policy's parameters, the weight of the loss) ([`Sac::anchor_to`]).
     pub(crate) anchor: Option<(Vec<f32>, f32)>,
     /// The anchor's weight falls linearly to 0 over `.1` updates from update `.0` (none: it
@@ -343,20 +343,24 @@ impl Sac {
     /// Starts the actor (online and averaged) from `params`, a saved policy's, for a run that
     /// fine-tunes it; must fit the actor's layout.
     pub fn set_actor(&mut self, params: Vec<f32>) -> Result<(), String> {
-        let want = self.actor_layout.len();
-        if params.len() != want {
-            return Err(format!(
-                "actor: {} parameters, the network has {want}",
-                params.len()
-            ));
-        }
-        self.averaged = if self.averaged.is_empty() {
-            Vec::new()
-        } else {
-            params.clone()
-        };
+        self.fits_actor("actor", &params)?;
         self.actor = params;
+        // The next update starts the average from this actor (finish_update).
+        self.averaged.clear();
         Ok(())
+    }
+
+    /// Whether `params` fit the actor's layout; the error names them `what`.
+    fn fits_actor(&self, what: &str, params: &[f32]) -> Result<(), String> {
+        let want = self.actor_layout.len();
+        if params.len() == want {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what}: {} parameters, the network has {want}",
+                params.len()
+            ))
+        }
     }
 
     /// Holds the actor as it is until `updates` updates have been made in all (the counter of
@@ -373,13 +377,7 @@ impl Sac {
     /// without leaving the policy it began from faster than they learn (TD3+BC's behaviour term,
     /// with the saved policy in place of a data set). 0: none.
     pub fn anchor_to(&mut self, params: Vec<f32>, weight: f64) -> Result<(), String> {
-        let want = self.actor_layout.len();
-        if params.len() != want {
-            return Err(format!(
-                "anchor: {} parameters, the actor has {want}",
-                params.len()
-            ));
-        }
+        self.fits_actor("anchor", &params)?;
         self.anchor = (weight > 0.0).then_some((params, weight as f32));
         Ok(())
     }

@@ -97,11 +97,8 @@ impl Sac {
     pub(super) fn hand_written_update(&mut self, b: &Batch) -> UpdateStats {
         let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
         // No anchor while the actor is held: it would move nothing.
-        let anchor_weight = if self.actor_held() {
-            0.0
-        } else {
-            self.anchor_weight()
-        };
+        let held = self.actor_held();
+        let anchor_weight = if held { 0.0 } else { self.anchor_weight() };
         let alpha = self.alpha() as f32;
         let bounds = (self.cfg.log_std_min as f32, self.cfg.log_std_max as f32);
         let (al, cl) = (&self.actor_layout, &self.critic_layout);
@@ -220,19 +217,15 @@ impl Sac {
                 let grad_log_std = grad_u * w.std[k] * w.eps[k] - alpha / nf;
                 let t = w.tanh_raw[k];
                 w.grad_out[r * 2 * a + j] = grad_u + lambda * 2.0 * diff / nf;
-                if anchor_weight > 0.0 {
-                    let off = mean - w.anchor.output[r * 2 * a + j];
-                    anchoring += (off * off) as f64;
-                    w.grad_out[r * 2 * a + j] += anchor_weight * 2.0 * off / nf;
-                }
                 w.grad_out[r * 2 * a + a + j] = grad_log_std * 0.5 * (hi - lo) * (1.0 - t * t);
                 if anchor_weight > 0.0 {
-                    // The log-std's raw output too: the anchor keeps the saved policy's spread,
-                    // which an entropy bonus still at its start would widen at once.
-                    let k = r * 2 * a + a + j;
-                    let off = w.actor.output[k] - w.anchor.output[k];
-                    anchoring += (off * off) as f64;
-                    w.grad_out[k] += anchor_weight * 2.0 * off / nf;
+                    // Both raw outputs, the mean and the log-std: the anchor keeps the saved
+                    // policy's spread too, which an entropy bonus still at its start would widen.
+                    for k in [r * 2 * a + j, r * 2 * a + a + j] {
+                        let off = w.actor.output[k] - w.anchor.output[k];
+                        anchoring += (off * off) as f64;
+                        w.grad_out[k] += anchor_weight * 2.0 * off / nf;
+                    }
                 }
             }
         }
@@ -256,7 +249,7 @@ impl Sac {
             ));
             return UpdateStats::default();
         }
-        if self.updates >= self.actor_held_until {
+        if !held {
             let average = self.cfg.policy_average;
             let averaged = (average > 0.0 && !self.averaged.is_empty())
                 .then(|| (&mut self.averaged[..], average));
