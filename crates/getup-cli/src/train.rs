@@ -84,8 +84,7 @@ fn warm_start(
     // Counted in the learner's updates, which a checkpoint keeps: a resume holds it as long.
     learner.sac.hold_actor_until(warm.critic_updates);
     learner
-        .sac
-        .anchor_to(actor.clone(), warm.anchor)
+        .anchor_to(actor.clone(), normalizer.clone(), warm.anchor)
         .map_err(anyhow::Error::msg)?;
     learner
         .sac

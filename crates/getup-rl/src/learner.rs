@@ -120,6 +120,8 @@ pub struct Learner<E: Env> {
     refill_until: usize,
     pub transitions: u64,
     running_return: Vec<f64>,
+    /// The normaliser of the policy the actor is anchored to ([`Learner::anchor_to`]).
+    anchor_normalizer: Option<Normalizer>,
 }
 
 impl<E: Env> Learner<E> {
@@ -138,6 +140,7 @@ impl<E: Env> Learner<E> {
             refill_until: 0,
             transitions: 0,
             running_return: vec![0.0; n],
+            anchor_normalizer: None,
             envs,
             cfg,
         }
@@ -235,6 +238,27 @@ impl<E: Env> Learner<E> {
             })?;
         self.normalizer = normalizer;
         Ok(meta)
+    }
+
+    /// Anchors the actor to a saved policy's ([`Sac::anchor_to`]) as that policy is deployed:
+    /// the anchor reads each batch through the policy's own `normalizer`, not through this
+    /// run's, which moves as the run observes (a fine-tuning's new postures shift it).
+    pub fn anchor_to(
+        &mut self,
+        actor: Vec<f32>,
+        normalizer: Normalizer,
+        weight: f64,
+    ) -> Result<(), String> {
+        if normalizer.dim() != self.sac.obs_dim {
+            return Err(format!(
+                "the anchor's normaliser has {} inputs, the run observes {}",
+                normalizer.dim(),
+                self.sac.obs_dim
+            ));
+        }
+        self.sac.anchor_to(actor, weight)?;
+        self.anchor_normalizer = Some(normalizer);
+        Ok(())
     }
 
     /// The actor and normaliser of the saved policy in `dir` as this learner's network takes
@@ -338,6 +362,7 @@ impl<E: Env> Learner<E> {
                 rng,
                 batch,
                 normalizer: norm_now,
+                anchor_normalizer,
                 ..
             } = self;
             let mut learn = || {
@@ -347,6 +372,14 @@ impl<E: Env> Learner<E> {
                         break;
                     }
                     replay.sample(sac.cfg.batch_size, rng, batch);
+                    let anchoring = sac.anchor_weight() > 0.0 && !sac.actor_held();
+                    match anchor_normalizer.as_ref().filter(|_| anchoring) {
+                        Some(saved) => {
+                            batch.anchor_obs.clone_from(&batch.obs);
+                            saved.apply(&mut batch.anchor_obs);
+                        }
+                        None => batch.anchor_obs.clear(),
+                    }
                     norm_now.apply(&mut batch.obs);
                     norm_now.apply(&mut batch.next_obs);
                     last = Some(sac.update(batch));

@@ -277,7 +277,12 @@ impl Sac {
         let anchor_weight = self.anchor_weight() as f64;
         if let Some((params, _)) = self.anchor.as_ref().filter(|_| anchor_weight > 0.0) {
             let frozen = unflatten(Actor::new(d, a, &self.cfg.hidden, &dev), params).no_grad();
-            let (anchor_mean, anchor_raw) = frozen.forward(obs.clone());
+            let inputs = if b.anchor_obs.is_empty() {
+                obs.clone()
+            } else {
+                tensor(&b.anchor_obs, n, d, &dev)
+            };
+            let (anchor_mean, anchor_raw) = frozen.forward(inputs);
             let anchoring = (mean - anchor_mean).square().sum_dim(1).mean()
                 + (raw - anchor_raw).square().sum_dim(1).mean();
             actor_loss = actor_loss + anchoring.mul_scalar(anchor_weight);
@@ -341,7 +346,11 @@ mod tests {
             ..Default::default()
         };
         let (d, a, n) = (5, 3, 48);
-        let b = batch(n, d, a);
+        let mut b = batch(n, d, a);
+        if anchor > 0.0 {
+            // The anchor reads the batch through its own normaliser: other inputs than the actor's.
+            b.anchor_obs = b.obs.iter().map(|x| 0.7 * x + 0.1).collect();
+        }
         let (mut fast, mut reference) = (Sac::new(cfg.clone(), d, a, 3), Sac::new(cfg, d, a, 3));
         if anchor > 0.0 {
             let away: Vec<f32> = fast

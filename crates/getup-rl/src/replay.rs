@@ -28,6 +28,9 @@ pub struct Batch {
     pub next_obs: Vec<f32>,
     pub terminal: Vec<f32>,
     pub reference: Vec<f32>,
+    /// `obs` as the anchor's saved policy normalises them (`Learner::anchor_to`); empty: the
+    /// anchor reads `obs`.
+    pub anchor_obs: Vec<f32>,
 }
 
 impl Batch {
@@ -45,6 +48,7 @@ impl Batch {
             next_obs: uniform(size * obs_dim),
             terminal: vec![0.0; size],
             reference: uniform(size * act_dim),
+            anchor_obs: Vec::new(),
         }
     }
 }

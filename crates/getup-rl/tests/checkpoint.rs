@@ -367,3 +367,68 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_anchor_reads_its_inputs_through_the_saved_policys_normaliser() {
+    let mut a = learner_with(1, 0.0);
+    a.run(400);
+    let dir = tmp("anchor-normaliser");
+    a.save(&dir, serde_json::json!({}), serde_json::json!({}))
+        .unwrap();
+    let saved = Policy::load(&dir, None).unwrap();
+    let layout = getup_rl::actor::actor_layout(&a.sac.cfg, 4, 2);
+    // The network's raw outputs (means, log-stds) on raw observations through a normaliser.
+    let outputs = |params: &[f32], normalizer: &getup_rl::Normalizer, raw: &[f32]| {
+        let mut x = raw.to_vec();
+        normalizer.apply(&mut x);
+        let mut tape = getup_rl::kernel::Tape::default();
+        let rows = raw.len() / 4;
+        getup_rl::kernel::forward(&layout, params, rows, &mut tape, |i| i.copy_from_slice(&x));
+        tape.output
+    };
+    let mut probe = getup_rl::Batch::default();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
+    a.replay.sample(64, &mut rng, &mut probe);
+    let deployed = outputs(saved.actor_params(), &saved.meta.normalizer, &probe.obs);
+
+    // A fine-tuning whose normaliser has moved off the policy's (as new postures move it),
+    // strongly anchored: through the policy's own normaliser the run's deployed policy stays
+    // the saved one, so its actor must move to make up for the shift; through the run's
+    // moving normaliser the actor stays put and what it deploys does not.
+    let off_deployed = |exact: bool| {
+        let mut l = learner_with(2, 0.0);
+        l.start_from_policy(&dir, None).unwrap();
+        for k in 0..4 {
+            l.normalizer.mean[k] += 0.5 * l.normalizer.std(k);
+        }
+        let actor = l.sac.actor_params().to_vec();
+        if exact {
+            l.anchor_to(actor, saved.meta.normalizer.clone(), 100.0)
+                .unwrap();
+        } else {
+            l.sac.anchor_to(actor, 100.0).unwrap();
+        }
+        l.run(1200);
+        let now = outputs(l.sac.actor_params(), &l.normalizer, &probe.obs);
+        now.iter()
+            .zip(&deployed)
+            .map(|(p, q)| (p - q).abs())
+            .sum::<f32>()
+            / now.len() as f32
+    };
+    let (exact, live) = (off_deployed(true), off_deployed(false));
+    assert!(
+        exact < 0.5 * live,
+        "mean |output - saved|: exact {exact}, live {live}"
+    );
+    let mut l = learner_with(2, 0.0);
+    let err = l
+        .anchor_to(
+            l.sac.actor_params().to_vec(),
+            getup_rl::Normalizer::new(3),
+            1.0,
+        )
+        .unwrap_err();
+    assert!(err.contains("3 inputs"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

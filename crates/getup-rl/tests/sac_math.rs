@@ -124,6 +124,7 @@ fn batch(n: usize, d: usize, a: usize) -> Batch {
             .collect(),
         terminal: vec![0.0; n],
         reference: vec![0.0; n * a],
+        anchor_obs: Vec::new(),
     }
 }
 

@@ -201,7 +201,12 @@ impl Sac {
         w.grad_out.resize(n * 2 * a, 0.0);
         let (mut policy_term, mut smoothing, mut anchoring) = (0.0f64, 0.0f64, 0.0f64);
         if let Some((anchor, _)) = self.anchor.as_ref().filter(|_| anchor_weight > 0.0) {
-            kernel::forward(al, anchor, n, &mut w.anchor, |x| x.copy_from_slice(&b.obs));
+            let inputs = if b.anchor_obs.is_empty() {
+                &b.obs
+            } else {
+                &b.anchor_obs
+            };
+            kernel::forward(al, anchor, n, &mut w.anchor, |x| x.copy_from_slice(inputs));
         }
         for r in 0..n {
             policy_term += (alpha * w.logp[r] - w.q_min[r]) as f64;
