@@ -74,6 +74,10 @@ pub struct WarmStart {
     /// (0: it stays). On Valkyrie the policy fell again at the fade's end (session 33).
     #[serde(default)]
     pub anchor_fade_updates: u64,
+    /// The weight the fade ends at and keeps (0: none). On Valkyrie the policy still stood
+    /// while the fade had 0.18 left (session 33), and fell once it had none.
+    #[serde(default)]
+    pub anchor_floor: f64,
     /// FNV-1a of the policy's actor file when the run started (getup writes it): a resume reads
     /// the anchor (and the inputs to append) from the policy again, so it refuses one that has
     /// changed since (a running run's `best/`, say).
@@ -107,6 +111,7 @@ impl WarmStart {
             critic_updates: WarmStart::default_critic_updates(),
             anchor: WarmStart::default_anchor(),
             anchor_fade_updates: 0,
+            anchor_floor: 0.0,
             actor_checksum: None,
         }
     }

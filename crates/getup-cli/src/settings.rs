@@ -115,6 +115,15 @@ fn checked(cfg: run_config::TrainConfig, from: &str) -> Result<run_config::Train
     cfg.task
         .check()
         .map_err(|e| anyhow::anyhow!("{from}: [task] {e}"))?;
+    if let Some(warm) = &cfg.warm_start {
+        let (anchor, floor) = (warm.anchor, warm.anchor_floor);
+        if !(anchor >= 0.0 && anchor.is_finite()) {
+            bail!("{from}: [warm_start] anchor ({anchor}) must be >= 0");
+        }
+        if !(0.0..=anchor).contains(&floor) {
+            bail!("{from}: [warm_start] anchor_floor ({floor}) must lie in [0, anchor ({anchor})]");
+        }
+    }
     Ok(cfg)
 }
 
@@ -464,6 +473,10 @@ mod recipe_tests {
 
     /// `getup train` with these arguments after `train`, and a --config file of `text`.
     fn train_with(args: &[&str], text: &str) -> run_config::TrainConfig {
+        try_train_with(args, text).unwrap()
+    }
+
+    fn try_train_with(args: &[&str], text: &str) -> Result<run_config::TrainConfig> {
         // A file of its own per call: tests of one binary run in parallel in one process.
         static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
@@ -480,9 +493,25 @@ mod recipe_tests {
         ];
         line.extend_from_slice(args);
         let line = <Line as clap::Parser>::try_parse_from(line).unwrap();
-        let cfg = train_config(&line.train).unwrap();
+        let cfg = train_config(&line.train);
         std::fs::remove_file(&file).unwrap();
         cfg
+    }
+
+    #[test]
+    fn a_warm_starts_anchor_floor_above_its_anchor_is_refused() {
+        let warm = "[warm_start]\npolicy = \"results/a1/policy\"\nanchor = 0.5\n";
+        let ok = train_with(
+            &[],
+            &format!("{warm}anchor_fade_updates = 100\nanchor_floor = 0.2\n"),
+        );
+        assert_eq!(ok.warm_start.unwrap().anchor_floor, 0.2);
+        let err = try_train_with(&[], &format!("{warm}anchor_floor = 0.8\n")).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("[warm_start] anchor_floor (0.8) must lie in [0, anchor (0.5)]"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -86,9 +86,11 @@ fn warm_start(
     learner
         .anchor_to(actor.clone(), normalizer.clone(), warm.anchor)
         .map_err(anyhow::Error::msg)?;
-    learner
-        .sac
-        .fade_anchor(warm.critic_updates, warm.anchor_fade_updates);
+    learner.sac.fade_anchor(
+        warm.critic_updates,
+        warm.anchor_fade_updates,
+        warm.anchor_floor,
+    );
     if !new {
         return Ok(());
     }
@@ -105,7 +107,10 @@ fn warm_start(
                 ", then kept near the policy (anchor {}{})",
                 warm.anchor,
                 if warm.anchor_fade_updates > 0 {
-                    format!(", fading to 0 over {} updates", warm.anchor_fade_updates)
+                    format!(
+                        ", fading to {} over {} updates",
+                        warm.anchor_floor, warm.anchor_fade_updates
+                    )
                 } else {
                     String::new()
                 }

@@ -305,13 +305,23 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
         "spread: anchored {anchored:?}, free {free:?}"
     );
 
-    // A fading anchor: full until its start, half-way down in the middle, gone at its end.
+    // A fading anchor: full until its start, half-way down in the middle, gone at its end;
+    // or down to its floor and held there.
     let mut f = learner_with(2, 0.0);
     f.sac.anchor_to(f.sac.actor_params().to_vec(), 2.0).unwrap();
-    f.sac.fade_anchor(100, 100);
-    for (updates, weight) in [(0, 2.0), (100, 2.0), (150, 1.0), (200, 0.0), (900, 0.0)] {
-        f.sac.updates = updates;
-        assert_eq!(f.sac.anchor_weight(), weight, "at update {updates}");
+    for (floor, at) in [
+        (0.0, [2.0, 2.0, 1.0, 0.0, 0.0]),
+        (0.5, [2.0, 2.0, 1.25, 0.5, 0.5]),
+    ] {
+        f.sac.fade_anchor(100, 100, floor);
+        for (updates, weight) in [0, 100, 150, 200, 900].into_iter().zip(at) {
+            f.sac.updates = updates;
+            assert_eq!(
+                f.sac.anchor_weight(),
+                weight,
+                "floor {floor}, update {updates}"
+            );
+        }
     }
 
     // A run saved within the hold holds on after a resume just as long: the hold counts the

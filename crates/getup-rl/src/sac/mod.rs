@@ -232,9 +232,9 @@ pub struct Sac {
     /// A run started from a saved policy may keep its actor's outputs near that policy's:
     /// (the policy's parameters, the weight of the loss) ([`Sac::anchor_to`]).
     pub(crate) anchor: Option<(Vec<f32>, f32)>,
-    /// The anchor's weight falls linearly to 0 over `.1` updates from update `.0` (none: it
+    /// The anchor's weight falls linearly to `.2` over `.1` updates from update `.0` (none: it
     /// stays) ([`Sac::fade_anchor`]).
-    anchor_fade: Option<(u64, u64)>,
+    anchor_fade: Option<(u64, u64, f32)>,
     /// Set when an update met a loss or gradient that is not finite: that update and every
     /// later one changes nothing, so no NaN reaches the parameters.
     fault: Option<String>,
@@ -382,12 +382,12 @@ impl Sac {
         Ok(())
     }
 
-    /// Lets the anchor's weight fall linearly from its full value at update `from` to 0 at
-    /// `from + over` (counted like the hold, so a resume fades it the same): a fine-tuning that
-    /// must go far from the saved policy (a whole other posture) is held near it only while its
-    /// critics are new.
-    pub fn fade_anchor(&mut self, from: u64, over: u64) {
-        self.anchor_fade = (over > 0).then_some((from, over));
+    /// Lets the anchor's weight fall linearly from its full value at update `from` to `floor`
+    /// at `from + over`, where it stays (counted like the hold, so a resume fades it the same):
+    /// a fine-tuning that must go far from the saved policy (a whole other posture) is held
+    /// firmly only while its critics are new.
+    pub fn fade_anchor(&mut self, from: u64, over: u64, floor: f64) {
+        self.anchor_fade = (over > 0).then_some((from, over, floor as f32));
     }
 
     /// The anchor's weight in the next update (0: no anchor).
@@ -396,9 +396,9 @@ impl Sac {
             return 0.0;
         };
         match self.anchor_fade {
-            Some((from, over)) => {
+            Some((from, over, floor)) => {
                 let gone = self.updates.saturating_sub(from) as f64 / over as f64;
-                weight * (1.0 - gone).clamp(0.0, 1.0) as f32
+                floor + (weight - floor) * (1.0 - gone).clamp(0.0, 1.0) as f32
             }
             None => *weight,
         }
