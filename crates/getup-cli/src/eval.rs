@@ -294,10 +294,16 @@ pub struct StanceMisses {
     /// whole other posture (which the stance-shaped bonus, an RBF of the rms offsets, pays
     /// next to nothing).
     pub joints_beyond: f64,
+    /// The joints beyond the tolerance in most of those runs (up to `MOST_OFTEN_BEYOND`), each
+    /// with its count: the arms, or the legs, say where a fine-tuning has to go.
+    pub most_often_beyond: Vec<(String, usize)>,
     /// Mean rms offsets from standing of the joints and of their PD targets (rad).
     pub joint_rms: f64,
     pub target_rms: f64,
 }
+
+/// How many of the joints most often off the posture `getup eval` names.
+const MOST_OFTEN_BEYOND: usize = 5;
 
 impl StanceMisses {
     fn of(results: &[RunResult], joint_names: &[String], standing: &[f64]) -> StanceMisses {
@@ -339,7 +345,28 @@ impl StanceMisses {
                 .filter(|(q, s)| (*q - *s).abs() > STANCE_JOINT_TOLERANCE)
                 .count() as f64
         };
+        let mut beyond_counts: Vec<(String, usize)> = joint_names
+            .iter()
+            .enumerate()
+            .map(|(j, name)| {
+                let n = missed
+                    .iter()
+                    .filter(|r| {
+                        r.last_joints
+                            .get(j)
+                            .zip(standing.get(j))
+                            .is_some_and(|(q, s)| (q - s).abs() > STANCE_JOINT_TOLERANCE)
+                    })
+                    .count();
+                (name.clone(), n)
+            })
+            .filter(|(_, n)| *n > 0)
+            .collect();
+        // Most often first; a stable sort keeps ties in joint order.
+        beyond_counts.sort_by(|a, b| b.1.cmp(&a.1));
+        beyond_counts.truncate(MOST_OFTEN_BEYOND);
         StanceMisses {
+            most_often_beyond: beyond_counts,
             joints_beyond: mean(&beyond),
             joint_rms: mean(&|r| r.last_state.joint_rms),
             target_rms: mean(&|r| r.last_state.target_rms),
@@ -505,6 +532,10 @@ mod tests {
         assert!((mean - 1.6 / 3.0).abs() < 1e-9, "{mean}");
         // One joint beyond 0.35 rad in three of the four misses, none in the fourth.
         assert!((m.joints_beyond - 0.75).abs() < 1e-9, "{}", m.joints_beyond);
+        assert_eq!(
+            m.most_often_beyond,
+            [("knee".to_string(), 2), ("hip".to_string(), 1)]
+        );
         assert!((m.joint_rms - (0.6 + 0.8 + 0.5 + 0.2) / 4.0).abs() < 1e-9);
     }
 }

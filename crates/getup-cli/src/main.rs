@@ -278,12 +278,22 @@ fn run(cli: Cli) -> Result<()> {
                         ))
                 );
                 println!(
-                    "{}: in those {} stands, on average {:.1} joints beyond {:.2} rad; rms offset \
-                     from standing of the joints {:.2} rad, of their PD targets {:.2} rad",
+                    "{}: in those {} stands, on average {:.1} joints beyond {:.2} rad{}; rms \
+                     offset from standing of the joints {:.2} rad, of their PD targets {:.2} rad",
                     summary.robot,
                     m.runs,
                     m.joints_beyond,
                     getup_task::stance::STANCE_JOINT_TOLERANCE,
+                    if m.most_often_beyond.is_empty() {
+                        String::new()
+                    } else {
+                        let joints: Vec<String> = m
+                            .most_often_beyond
+                            .iter()
+                            .map(|(j, n)| format!("{j} {n}"))
+                            .collect();
+                        format!(" (most often: {})", joints.join(", "))
+                    },
                     m.joint_rms,
                     m.target_rms
                 );
