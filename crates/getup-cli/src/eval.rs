@@ -363,7 +363,7 @@ impl StanceMisses {
             .filter(|(_, n)| *n > 0)
             .collect();
         // Most often first; a stable sort keeps ties in joint order.
-        beyond_counts.sort_by(|a, b| b.1.cmp(&a.1));
+        beyond_counts.sort_by_key(|b| std::cmp::Reverse(b.1));
         beyond_counts.truncate(MOST_OFTEN_BEYOND);
         StanceMisses {
             most_often_beyond: beyond_counts,
