@@ -338,28 +338,20 @@ impl StanceMisses {
         let mean = |value: &dyn Fn(&RunResult) -> f64| {
             missed.iter().map(|r| value(r)).sum::<f64>() / missed.len().max(1) as f64
         };
-        let beyond = |r: &RunResult| {
-            r.last_joints
-                .iter()
-                .zip(standing)
-                .filter(|(q, s)| (*q - *s).abs() > STANCE_JOINT_TOLERANCE)
-                .count() as f64
-        };
+        // Per joint, the misses that ended with it beyond the tolerance.
+        let mut beyond = vec![0usize; joint_names.len()];
+        for r in &missed {
+            for (j, (q, s)) in r.last_joints.iter().zip(standing).enumerate() {
+                if (q - s).abs() > STANCE_JOINT_TOLERANCE && j < beyond.len() {
+                    beyond[j] += 1;
+                }
+            }
+        }
+        let joints_beyond = beyond.iter().sum::<usize>() as f64 / missed.len().max(1) as f64;
         let mut beyond_counts: Vec<(String, usize)> = joint_names
             .iter()
-            .enumerate()
-            .map(|(j, name)| {
-                let n = missed
-                    .iter()
-                    .filter(|r| {
-                        r.last_joints
-                            .get(j)
-                            .zip(standing.get(j))
-                            .is_some_and(|(q, s)| (q - s).abs() > STANCE_JOINT_TOLERANCE)
-                    })
-                    .count();
-                (name.clone(), n)
-            })
+            .cloned()
+            .zip(beyond)
             .filter(|(_, n)| *n > 0)
             .collect();
         // Most often first; a stable sort keeps ties in joint order.
@@ -367,7 +359,7 @@ impl StanceMisses {
         beyond_counts.truncate(MOST_OFTEN_BEYOND);
         StanceMisses {
             most_often_beyond: beyond_counts,
-            joints_beyond: mean(&beyond),
+            joints_beyond,
             joint_rms: mean(&|r| r.last_state.joint_rms),
             target_rms: mean(&|r| r.last_state.target_rms),
             runs: missed.len(),

@@ -123,6 +123,12 @@ fn checked(cfg: run_config::TrainConfig, from: &str) -> Result<run_config::Train
         if !(0.0..=anchor).contains(&floor) {
             bail!("{from}: [warm_start] anchor_floor ({floor}) must lie in [0, anchor ({anchor})]");
         }
+        if floor > 0.0 && warm.anchor_fade_updates == 0 {
+            bail!(
+                "{from}: [warm_start] anchor_floor ({floor}) is where a fade ends: set \
+                 anchor_fade_updates too (0: the anchor stays at {anchor})"
+            );
+        }
     }
     Ok(cfg)
 }
@@ -510,6 +516,12 @@ mod recipe_tests {
         assert!(
             err.to_string()
                 .contains("[warm_start] anchor_floor (0.8) must lie in [0, anchor (0.5)]"),
+            "{err}"
+        );
+        // A floor no fade reaches would be ignored: refused.
+        let err = try_train_with(&[], &format!("{warm}anchor_floor = 0.2\n")).unwrap_err();
+        assert!(
+            err.to_string().contains("set anchor_fade_updates too"),
             "{err}"
         );
     }

@@ -372,7 +372,7 @@ impl<E: Env> Learner<E> {
                         break;
                     }
                     replay.sample(sac.cfg.batch_size, rng, batch);
-                    let anchoring = sac.anchor_weight() > 0.0 && !sac.actor_held();
+                    let anchoring = sac.active_anchor_weight() > 0.0;
                     match anchor_normalizer.as_ref().filter(|_| anchoring) {
                         Some(saved) => {
                             batch.anchor_obs.clone_from(&batch.obs);

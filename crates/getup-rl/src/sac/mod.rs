@@ -404,6 +404,16 @@ impl Sac {
         }
     }
 
+    /// The anchor's weight in force in the next update: none while the actor is held (it
+    /// would move nothing).
+    pub fn active_anchor_weight(&self) -> f32 {
+        if self.actor_held() {
+            0.0
+        } else {
+            self.anchor_weight()
+        }
+    }
+
     /// Whether the next update leaves the actor as it is.
     pub fn actor_held(&self) -> bool {
         self.updates < self.actor_held_until

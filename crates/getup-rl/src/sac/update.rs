@@ -96,9 +96,8 @@ impl Sac {
 
     pub(super) fn hand_written_update(&mut self, b: &Batch) -> UpdateStats {
         let (n, d, a) = (b.size, self.obs_dim, self.act_dim);
-        // No anchor while the actor is held: it would move nothing.
         let held = self.actor_held();
-        let anchor_weight = if held { 0.0 } else { self.anchor_weight() };
+        let anchor_weight = self.active_anchor_weight();
         let alpha = self.alpha() as f32;
         let bounds = (self.cfg.log_std_min as f32, self.cfg.log_std_max as f32);
         let (al, cl) = (&self.actor_layout, &self.critic_layout);
