@@ -4,12 +4,13 @@
     import getup
     env = getup.make("a1")                 # a gymnasium.Env
     envs = getup.make_vec("a1", 8)         # a gymnasium.vector.VectorEnv, stepped in Rust threads
-    policy = getup.Policy("results/a1-motor/policy")
+    policy = getup.Policy("results/a1/policy")
 """
 
 from __future__ import annotations
 
 import json
+import warnings
 from typing import Any, Optional
 
 import gymnasium as gym
@@ -114,13 +115,20 @@ class Policy:
     def __init__(self, path: str):
         self._policy = _getup.Policy(str(path))
         self.robot = self._policy.robot
+        # The robot it runs on: the copy inside the policy folder, as `getup eval` loads it.
+        self.robot_source = self._policy.robot_source
         self.task = json.loads(self._policy.task_json)
+        if self._policy.robot_note is not None:
+            warnings.warn(self._policy.robot_note, stacklevel=2)
 
     def act(self, obs) -> np.ndarray:
         return np.asarray(self._policy.act(np.asarray(obs, dtype=np.float32).tolist()), dtype=np.float32)
 
     def make_env(self, init: str = "rsi") -> GetupEnv:
-        return GetupEnv(self.robot, init, self.task)
+        """The environment `getup eval --init <init>` judges the policy in: its own robot, the
+        task it trained on without training's replay, randomisation or success hold, 10 s
+        episodes (so success rates here and on the command line compare)."""
+        return GetupEnv(self.robot_source, init, json.loads(self._policy.eval_task_json(init)))
 
 
 def make(robot: str = "a1", init: str = "ksi", task: Optional[dict] = None) -> GetupEnv:

@@ -92,6 +92,25 @@ def test_policy_loads_and_stands_the_robot_up():
     assert stood >= 2, f"stood from {stood} of 3 falls"
 
 
+def test_a_policy_runs_on_its_own_robot_copy_in_the_task_getup_eval_judges():
+    # B1 trained with a 3 s success hold and a quarter of its starts replayed failures.
+    policy = getup.Policy(str(ROOT / "results" / "b1" / "policy"))
+    assert policy.task["success_hold_seconds"] == 3.0
+    assert policy.robot_source.endswith(os.path.join("policy", "robot"))
+    env = policy.make_env(init="rsi")
+    assert env._env.episode_steps == 250
+    obs, _ = env.reset(seed=0)
+    for _ in range(250):
+        obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+        # Never ended early by training's success hold.
+        assert not terminated
+    assert truncated
+    # A policy trained before its robot's spec changed says so, and runs on its own copy.
+    with pytest.warns(UserWarning, match="has changed since"):
+        old = getup.Policy(str(ROOT / "results" / "sigmaban" / "reflex" / "policy"))
+    assert old.make_env()._env.obs_dim == old._policy.obs_dim
+
+
 def test_bad_arguments_raise_python_exceptions_with_getups_message():
     with pytest.raises(ValueError, match="no robot named `nobot`"):
         getup.make("nobot")

@@ -141,7 +141,7 @@ pub fn policy_info(path: &Path) -> Result<PolicyInfo> {
     let (robot, task) = (trained.robot, trained.task);
     Ok(PolicyInfo {
         path: dir.to_path_buf(),
-        robot_source: crate::policy_robot::robot_source(dir, &robot)?,
+        robot_source: robot_source(dir, &robot)?,
         robot,
         task,
     })
@@ -153,6 +153,17 @@ pub struct PolicyEnv {
     pub task: TaskConfig,
     pub env: FallRecovery,
     pub policy: Policy,
+}
+
+/// Where a policy's robot loads from (its own copy, if it carries one), saying so on stderr when
+/// the robot it names has changed since the policy was trained.
+fn robot_source(policy: &Path, named: &str) -> Result<String> {
+    let source =
+        getup_task::policy_robot::robot_source(policy, named).map_err(anyhow::Error::msg)?;
+    if let Some(note) = &source.note {
+        eprintln!("note: {note}");
+    }
+    Ok(source.path)
 }
 
 /// Loads a policy folder and builds its robot's environment, starting from `init`.

@@ -3,8 +3,8 @@
 
 use anyhow::{Context, Result, bail};
 use getup_deploy::description::{
-    Balance, BalanceJoint, Component, Description, Extremity, Filter, Hinge, Joint, Kinematics,
-    Link, Network, PD_TARGETS_FORMAT,
+    Balance, BalanceJoint, Component, DRIVE_FORMAT, Description, Extremity, Filter, Hinge, Joint,
+    Kinematics, Link, Network, PD_TARGETS_FORMAT, VOLTAGE_DRIVE,
 };
 use getup_deploy::{ActorNetwork, Dense};
 use getup_rl::Policy;
@@ -182,7 +182,7 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
             center_slope: None,
             drive: (j.drive == getup_sim::Drive::Voltage
                 && task.motor_model != getup_sim::MotorModel::Clip)
-                .then(|| "voltage".to_string()),
+                .then(|| VOLTAGE_DRIVE.to_string()),
         })
         .collect::<Vec<_>>();
     // Marked only where the motor model uses the drive (not under `Clip`).
@@ -285,7 +285,9 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
     };
     Ok(Description {
         // The oldest format that holds it, so older readers still take what they can run.
-        format: if l.pd_targets.is_some() {
+        format: if any_voltage {
+            DRIVE_FORMAT
+        } else if l.pd_targets.is_some() {
             PD_TARGETS_FORMAT
         } else {
             PD_TARGETS_FORMAT - 1
@@ -322,14 +324,17 @@ pub fn description(robot: &std::sync::Arc<Robot>, task: &TaskConfig) -> Result<D
         pd_law: "tau = kp (target - q) - kd qdot at pd_hz, then limited by the motor".into(),
         motor_model: match task.motor_model {
             getup_sim::MotorModel::TorqueSpeed => {
-                "torque-speed: |tau| <= torque_limit up to full_torque_speed, falling linearly \
-                 to 0 at velocity_limit (the no-load speed), in both directions"
+                "torque-speed: a torque in the direction the joint turns (driving) is at most \
+                 torque_limit up to full_torque_speed, falling linearly to 0 at velocity_limit \
+                 (the no-load speed), the same for either direction of turning; a torque \
+                 against the motion (braking) is at most torque_limit at any speed"
             }
             getup_sim::MotorModel::Clip => "clip: |tau| <= torque_limit at any speed",
             getup_sim::MotorModel::DcBrake => {
-                "dc-brake: the torque-speed line carried past velocity_limit, where it brakes \
-                 (torque_limit x (1 - speed / velocity_limit), capped at torque_limit), in both \
-                 directions"
+                "dc-brake: the torque-speed line carried past velocity_limit into braking: \
+                 with w = |qdot|, w0 = full_torque_speed, w1 = velocity_limit, the torque in the \
+                 direction of turning lies in [-torque_limit, torque_limit x s] with s = 1 up to \
+                 w0, else (w1 - w) / (w1 - w0) clamped to [-1, 1] (negative past w1: it brakes)"
             }
         }
         .to_string()

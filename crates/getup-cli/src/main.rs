@@ -19,7 +19,6 @@ mod export;
 mod import;
 mod numbers;
 mod plot;
-mod policy_robot;
 #[cfg(feature = "render")]
 mod render;
 mod robot_commands;

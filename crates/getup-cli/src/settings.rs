@@ -77,7 +77,7 @@ pub(crate) fn default_train_config(
 
 /// The file of a robot folder that holds what that robot trains with beyond its kind's recipe
 /// (B1's stance needed more than A1's; a user's robot may ship one too).
-pub(crate) const ROBOT_TRAIN_FILE: &str = "train.toml";
+pub(crate) use getup_task::policy_robot::ROBOT_TRAIN_FILE;
 
 /// The [`ROBOT_TRAIN_FILE`] of the robot `name` (a bundled name or a folder), if it has one.
 pub(crate) fn robot_train_file(name: &str) -> Result<Option<std::path::PathBuf>> {

@@ -146,7 +146,7 @@ impl RunHooks<FallRecovery> for FallRecoveryRun<'_> {
 
     fn add_to_policy(&self, dir: &Path) -> Result<(), String> {
         // The robot goes with every policy (see `policy_robot`).
-        crate::policy_robot::copy_robot(&self.robot.spec_path, dir).map_err(|e| format!("{e:#}"))
+        getup_task::policy_robot::copy_robot(&self.robot.spec_path, dir)
     }
 
     fn checkpoint_state(&self, learner: &Learner<FallRecovery>) -> serde_json::Value {

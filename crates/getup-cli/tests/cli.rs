@@ -440,16 +440,12 @@ samples_per_episode = 100
 failed_start_replay = 0.0
 success_bonus = 0.0
 success_max_tilt = 3.2
-# The untrained policy's mean actions are not quite the standing posture: under the plain
-# torque clipping A1 stays on its feet in the first test rollout (under its motors'
-# torque-speed lines it did not), and this test is about --until-stands.
-motor_model = "clip"
 [learner]
 num_envs = 1
 warmup_steps = 100
 updates_per_step = 0.01
 [sac]
-hidden = [16, 16]
+hidden = [256, 256]
 batch_size = 16
 replay_capacity = 1000
 "#,
@@ -459,8 +455,20 @@ replay_capacity = 1000
     .unwrap();
     let out_dir = dir.join("run");
     let (cfg_arg, out_arg) = (cfg.to_str().unwrap(), out_dir.to_str().unwrap());
+    // A1's committed policy, held while the critics learn: its first test rollout, from the
+    // standing posture, stands (an untrained actor's near-zero actions hold the posture or not
+    // by chance: a 2 ms change of when the observation is read decided it).
+    let policy = concat!(env!("CARGO_MANIFEST_DIR"), "/../../results/a1/policy");
     let run = |extra: &[&str]| {
-        let mut a = vec!["train", "--config", cfg_arg, "--out", out_arg];
+        let mut a = vec![
+            "train",
+            "--config",
+            cfg_arg,
+            "--out",
+            out_arg,
+            "--init-policy",
+            policy,
+        ];
         a.extend_from_slice(extra);
         getup(&a)
     };
@@ -816,7 +824,7 @@ fn a_run_started_from_a_saved_policy_stands_from_its_first_episode_and_keeps_its
     let (dir, cfg) = scratch_run(
         "warm-start",
         r#"samples_per_episode = 200
-validation_falls = 4
+validation_falls = 16
 validation_confirm_falls = 0
 [learner]
 num_envs = 2

@@ -208,10 +208,9 @@ fn forward_kinematics_matches_mujocos_sites_in_rollouts() {
         env.reset(seed, &mut obs);
         for _ in 0..40 {
             let a = policy.act(&obs);
+            // Read right after the step: getup's world leaves MuJoCo's bodies and sites at the
+            // state the step reached (getup-sim's `pd_step`), as the joint angles are.
             env.step(&a, &mut obs);
-            // After a step MuJoCo's positions of bodies and sites are those of the state
-            // before it (mj_step computes them, then integrates): recomputed for this state.
-            env.world_mut().data_mut().forward();
             let w = env.world();
             desc.kinematics.extremities(&Reading::of(w).q, &mut fk);
             let xmat = w.base_xmat();
@@ -272,8 +271,6 @@ fn the_balance_reflexs_input_from_sensors_matches_mujoco_on_sigmaban() {
         for _ in 0..env.config().episode_steps() / 2 {
             let a = policy.act(&obs);
             env.step(&a, &mut obs);
-            // MuJoCo's kinematics and contacts of this state (see the test above).
-            env.world_mut().data_mut().forward();
             let w = env.world_mut();
             let reading = Reading::of(w);
             c.step(&reading.sensors());
@@ -334,9 +331,6 @@ fn stands(subject: &Subject, seed: u64, through_controller: Option<&Path>) -> bo
     w.set_balance_reflex(false);
     c.reset(&Reading::of(w).sensors(), Some(&hold));
     for _ in 0..steps * substeps {
-        // The contacts of this state (MuJoCo's list is of the step before), as a robot's
-        // foot switches read them now; mj_step computes the same again.
-        w.data_mut().forward();
         let targets = c.step(&Reading::of(w).sensors()).to_vec();
         w.pd_step(&targets);
     }
@@ -377,20 +371,28 @@ fn sigmaban_driven_by_the_controller_and_its_reflex_stands_as_in_getup() {
     assert!(different <= 1, "{different} of 12 falls ended differently");
 }
 
-/// A policy.yaml of format 1 (no masses, no reflex) still reads; a reflex that names a missing
-/// foot, or comes without the masses it needs, is refused by its field and file.
+/// A policy.yaml of format 1 (no masses, no reflex, no drives) still reads; a reflex that names
+/// a missing foot, or comes without the masses it needs, a drive or a filter the controller
+/// would misread, is refused by its field and file.
 #[test]
-fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
+fn an_older_policy_yaml_reads_and_a_bad_balance_drive_or_filter_is_refused_by_name() {
     let out = exported(&SIGMABAN, "format");
     let path = out.join("policy.yaml");
     let desc = Description::load(&path).unwrap();
-    assert_eq!(
-        desc.format, 2,
-        "without pd_targets: the format older readers take"
+    // Sigmaban's servos are voltage-driven, which came in format 4 (older readers refuse
+    // the field, so they must be told by the format).
+    assert!(
+        desc.joints
+            .iter()
+            .all(|j| j.drive.as_deref() == Some("voltage"))
     );
+    assert_eq!(desc.format, getup_deploy::description::DRIVE_FORMAT);
     let mut old = serde_json::to_value(&desc).unwrap();
     old["format"] = 1.into();
     old.as_object_mut().unwrap().remove("balance");
+    for joint in old["joints"].as_array_mut().unwrap() {
+        joint.as_object_mut().unwrap().remove("drive");
+    }
     let kin = old["kinematics"].as_object_mut().unwrap();
     kin.remove("base_mass");
     kin.remove("base_center_of_mass");
@@ -432,7 +434,35 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_is_refused_by_name() {
     assert!(refused(&negative).contains("balance.max_correction"));
     let mut older_with_reflex = desc.clone();
     older_with_reflex.format = 1;
+    older_with_reflex
+        .joints
+        .iter_mut()
+        .for_each(|j| j.drive = None);
     assert!(refused(&older_with_reflex).contains("format-1"));
+
+    let mut pwm = desc.clone();
+    pwm.joints[3].drive = Some("pwm".into());
+    let e = refused(&pwm);
+    assert!(
+        e.contains("joints[3]") && e.contains(".drive: `pwm`"),
+        "{e}"
+    );
+    let mut older_with_drive = desc.clone();
+    older_with_drive.format = 3;
+    let e = refused(&older_with_drive);
+    assert!(
+        e.contains("joints[0]") && e.contains("came in format 4"),
+        "{e}"
+    );
+    let mut third_order = desc.clone();
+    third_order.state_filter.order = 3;
+    assert!(refused(&third_order).contains("state_filter.order: 3"));
+    let mut slow = desc.clone();
+    slow.action_filter.rate_hz = desc.policy_hz;
+    assert!(refused(&slow).contains("action_filter.rate_hz"));
+    let mut aliased = desc.clone();
+    aliased.state_filter.cutoff_hz = desc.pd_hz;
+    assert!(refused(&aliased).contains("state_filter.cutoff_hz"));
 }
 
 /// A policy trained with `[task] observe_pd_targets` exports the `pd_targets` component, and
@@ -471,17 +501,16 @@ fn the_observed_pd_targets_reach_the_controller_as_getup_observes_them() {
         .expect("the exported observation has the PD targets");
     assert_eq!((component.start, component.size), (45, 12));
     assert_eq!(desc.observation_size(), 57);
-    assert_eq!(desc.format, getup_deploy::description::FORMAT);
+    assert_eq!(desc.format, getup_deploy::description::PD_TARGETS_FORMAT);
 
     let meta = getup_rl::checkpoint::read_meta(&policy).unwrap();
     let trained = getup_task::protocol::TrainedTask::from_header(&meta.task).unwrap();
     assert!(trained.task.observe_pd_targets);
     let task = getup_task::protocol::eval_task(&trained.task, &InitMode::Rsi);
     let mut env = FallRecovery::new(robot(&A1), task, InitMode::Rsi).unwrap();
-    let l = env.layout();
     let mut c = Controller::load(&out).unwrap();
     let mut obs = vec![0.0f32; env.obs_dim()];
-    let (mut compared, mut worst_joints) = (0, 0.0f32);
+    let (mut compared, mut worst) = (0, 0.0f32);
     for seed in 0..2 {
         env.reset(seed, &mut obs);
         let hold = env.pd_targets().to_vec();
@@ -494,9 +523,10 @@ fn the_observed_pd_targets_reach_the_controller_as_getup_observes_them() {
                 obs[45..],
                 "the controller's PD targets differ from getup's"
             );
-            let joints = l.joint_positions..l.joint_velocities;
-            for (a, b) in c.observation()[joints.clone()].iter().zip(&obs[joints]) {
-                worst_joints = worst_joints.max((a - b).abs());
+            // Every component, the state filter's included: the world's bodies and sites are
+            // read at the same instant as its joints, as the controller's sensors are.
+            for (a, b) in c.observation().iter().zip(&obs) {
+                worst = worst.max((a - b).abs());
             }
             compared += 1;
             let action = c.action().to_vec();
@@ -506,10 +536,7 @@ fn the_observed_pd_targets_reach_the_controller_as_getup_observes_them() {
         }
     }
     assert_eq!(compared, 80);
-    assert!(
-        worst_joints < 1e-5,
-        "the joint angles differ by {worst_joints}"
-    );
+    assert!(worst < 1e-5, "the observations differ by {worst}");
 
     // A description the controller would misread is refused, by its field.
     let refused = |d: &Description| {

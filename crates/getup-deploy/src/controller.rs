@@ -57,8 +57,8 @@ pub struct Controller {
     frames: Vec<(Vec3, Mat3)>,
     moved: Vec<(Vec3, Mat3)>,
     shifted: Vec<f64>,
-    /// The balance reflex's input from the last reading: it acts one PD period later, as in
-    /// training (getup-sim's PD step reads the kinematics of the physics step before).
+    /// The balance reflex's input from the last reading, which it acts on at once, as in
+    /// training (getup-sim's PD step reads the kinematics of the state it steps from).
     balance_input: Option<BalanceInput>,
     /// The targets with the balance reflex's corrections.
     balanced: Vec<f64>,
@@ -88,18 +88,34 @@ struct Starts {
 impl Controller {
     /// Loads `dir/policy.yaml` and the network it names.
     pub fn load(dir: &Path) -> Result<Controller, ControllerError> {
-        let desc = Description::load(&dir.join("policy.yaml"))?;
-        let policy = OnnxPolicy::load(&dir.join(&desc.network.file))?;
-        Controller::new(desc, policy)
+        let yaml = dir.join("policy.yaml");
+        let desc = Description::load(&yaml)?;
+        let onnx = dir.join(&desc.network.file);
+        let policy = OnnxPolicy::load(&onnx)?;
+        Controller::new(desc, policy).map_err(|e| match e {
+            ControllerError::Mismatch(m) => ControllerError::Mismatch(format!(
+                "{} against {}: {m}",
+                onnx.display(),
+                yaml.display()
+            )),
+            e => e,
+        })
     }
 
+    /// A controller from a description (checked here too, as [`Description::load`] does) and
+    /// its network.
     pub fn new(desc: Description, policy: OnnxPolicy) -> Result<Controller, ControllerError> {
+        desc.check()
+            .map_err(|message| crate::description::DescriptionError::Invalid {
+                path: "the description given to Controller::new".into(),
+                message,
+            })?;
         let n = desc.joints.len();
         let obs = desc.observation_size();
         if (policy.obs_dim(), policy.act_dim()) != (obs, n) {
             return Err(ControllerError::Mismatch(format!(
-                "the network takes {} observations and gives {} actions; policy.yaml describes \
-                 {obs} and {n} joints",
+                "the network takes {} observations and gives {} actions; the description \
+                 has {obs} observations and {n} joints",
                 policy.obs_dim(),
                 policy.act_dim()
             )));
@@ -179,6 +195,15 @@ impl Controller {
         } = self.starts;
         let r = quat_to_mat(&s.base_orientation);
         let n = d.joints.len();
+        for (field, len) in [
+            ("joint_positions", s.joint_positions.len()),
+            ("joint_velocities", s.joint_velocities.len()),
+        ] {
+            assert!(
+                len >= n,
+                "Sensors::{field} holds {len} values; the policy's robot has {n} joints"
+            );
+        }
         self.raw[g..g + 3].copy_from_slice(&apply_transposed(&r, &[0.0, 0.0, -1.0]));
         self.raw[w..w + 3].copy_from_slice(&s.gyro);
         self.raw[v..v + 3].copy_from_slice(&apply_transposed(&r, &s.base_linear_velocity));
@@ -272,9 +297,8 @@ impl Controller {
     /// One PD period: takes the reading made since the last targets were applied (at the first
     /// call after [`Self::reset`], the reset's own) and returns the joint targets (rad) for the
     /// next PD period. Every `pd_hz / policy_hz`-th call runs the policy. A balance reflex
-    /// (`balance` in policy.yaml) moves the targets by the previous reading's input.
+    /// (`balance` in policy.yaml) moves the targets by this reading's input.
     pub fn step(&mut self, s: &Sensors) -> &[f64] {
-        let reflex_input = self.balance_input;
         if self.tick > 0 {
             self.observe(s);
             self.state_filter.apply(&self.raw, &mut self.filtered);
@@ -297,7 +321,7 @@ impl Controller {
         }
         self.action_filter.apply(&self.commanded, &mut self.targets);
         self.tick += 1;
-        let (Some(b), Some(input)) = (&self.desc.balance, reflex_input) else {
+        let (Some(b), Some(input)) = (&self.desc.balance, self.balance_input) else {
             return &self.targets;
         };
         self.balanced.copy_from_slice(&self.targets);

@@ -4,13 +4,18 @@
 use serde::{Deserialize, Serialize};
 
 /// The file format's version, raised on any change a reader must know of. Format 2 added the
-/// links' masses and the balance reflex; format 3 the observed PD targets (`pd_targets`); an
-/// older file still reads (it has none of them).
-pub const FORMAT: u32 = 3;
+/// links' masses and the balance reflex; format 3 the observed PD targets (`pd_targets`);
+/// format 4 a joint's `drive`; an older file still reads (it has none of them).
+pub const FORMAT: u32 = 4;
 
 /// The optional observation component of the PD targets, and the format it came in.
 pub const PD_TARGETS: &str = "pd_targets";
 pub const PD_TARGETS_FORMAT: u32 = 3;
+
+/// The one `drive` a joint names (absent: a torque-controlled actuator), and the format it came
+/// in.
+pub const VOLTAGE_DRIVE: &str = "voltage";
+pub const DRIVE_FORMAT: u32 = 4;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -227,7 +232,8 @@ impl Description {
         (self.pd_hz / self.policy_hz).round() as usize
     }
 
-    fn check(&self) -> Result<(), String> {
+    /// Every field a controller relies on, checked: the message names the field.
+    pub fn check(&self) -> Result<(), String> {
         if !(1..=FORMAT).contains(&self.format) {
             return Err(format!(
                 "format: {} (this getup-deploy reads formats 1 to {FORMAT})",
@@ -240,6 +246,45 @@ impl Description {
                 "pd_hz ({}) must be a whole multiple of policy_hz ({})",
                 self.pd_hz, self.policy_hz
             ));
+        }
+        for (name, f) in [
+            ("state_filter", &self.state_filter),
+            ("action_filter", &self.action_filter),
+        ] {
+            // Both run once per PD period (Butterworth of order 1 or 2).
+            if !matches!(f.order, 1 | 2) {
+                return Err(format!("{name}.order: {} (1 or 2)", f.order));
+            }
+            if f.rate_hz != self.pd_hz {
+                return Err(format!(
+                    "{name}.rate_hz: {} (the filters run at the PD rate, pd_hz = {})",
+                    f.rate_hz, self.pd_hz
+                ));
+            }
+            if !(f.cutoff_hz > 0.0 && f.cutoff_hz < f.rate_hz / 2.0) {
+                return Err(format!(
+                    "{name}.cutoff_hz: {} (must lie in (0, {}), below half the rate)",
+                    f.cutoff_hz,
+                    f.rate_hz / 2.0
+                ));
+            }
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            let Some(drive) = &j.drive else { continue };
+            if drive != VOLTAGE_DRIVE {
+                return Err(format!(
+                    "joints[{i}] ({}).drive: `{drive}` (`{VOLTAGE_DRIVE}`, or absent for a \
+                     torque-controlled actuator)",
+                    j.name
+                ));
+            }
+            if self.format < DRIVE_FORMAT {
+                return Err(format!(
+                    "joints[{i}] ({}).drive: a format-{} file has no drive (it came in format \
+                     {DRIVE_FORMAT})",
+                    j.name, self.format
+                ));
+            }
         }
         let mut at = 0;
         for c in &self.observation {

@@ -249,7 +249,11 @@ struct Policy {
     // (pyo3 places the struct inside it; a debug build caught the misaligned access).
     policy: Box<RlPolicy>,
     robot: String,
-    task_json: String,
+    /// Where its robot loads from: the copy inside the policy folder if it carries one.
+    robot_source: String,
+    /// Set when the robot the policy names has changed since it was trained.
+    robot_note: Option<String>,
+    task: TaskConfig,
 }
 
 #[pymethods]
@@ -269,11 +273,14 @@ impl Policy {
         let policy = Box::new(RlPolicy::load(&dir, None).map_err(value_error)?);
         let trained = getup_task::protocol::TrainedTask::from_header(&policy.meta.task)
             .map_err(|e| value_error(format!("{}: {e}", dir.display())))?;
-        let task_json = serde_json::to_string(&trained.task).map_err(value_error)?;
+        let source =
+            getup_task::policy_robot::robot_source(&dir, &trained.robot).map_err(value_error)?;
         Ok(Policy {
             policy,
             robot: trained.robot,
-            task_json,
+            robot_source: source.path,
+            robot_note: source.note,
+            task: trained.task,
         })
     }
 
@@ -287,10 +294,30 @@ impl Policy {
         self.policy.meta.obs_dim
     }
 
+    /// The robot folder (or bundled name) the policy runs on: its own copy if it carries one.
+    #[getter]
+    fn robot_source(&self) -> String {
+        self.robot_source.clone()
+    }
+
+    /// A note when the robot the policy names has changed since it was trained, else None.
+    #[getter]
+    fn robot_note(&self) -> Option<String> {
+        self.robot_note.clone()
+    }
+
     /// The task settings the policy was trained with, as JSON (for `getup.make(..., task=)`).
     #[getter]
-    fn task_json(&self) -> String {
-        self.task_json.clone()
+    fn task_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.task).map_err(value_error)
+    }
+
+    /// The task as `getup eval` runs it from `init` (no training replay or randomisation, the
+    /// paper's 10 s episodes, no success hold), as JSON.
+    fn eval_task_json(&self, init: &str) -> PyResult<String> {
+        let init: InitMode = init.parse().map_err(value_error)?;
+        let task = getup_task::protocol::eval_task(&self.task, &init);
+        serde_json::to_string(&task).map_err(value_error)
     }
 
     /// The deterministic action for one observation.

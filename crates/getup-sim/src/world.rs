@@ -77,7 +77,9 @@ impl World {
         &self.data
     }
 
-    /// Mutable MuJoCo data, for the renderer's scene update.
+    /// Mutable MuJoCo data, for the renderer's scene update. A caller that changes the state
+    /// through it calls `forward()` after: the next [`Self::pd_step`] starts from the
+    /// kinematics it finds.
     pub fn data_mut(&mut self) -> &mut MjData<Box<MjModel>> {
         &mut self.data
     }
@@ -200,7 +202,22 @@ impl World {
             applied[j.dof] = t;
         }
         let t = std::time::Instant::now();
-        self.data.step();
+        if self.data.model_opt().integrator == mujoco_rs::mujoco_c::mjtIntegrator::mjINT_RK4 as i32
+        {
+            // RK4 integrates only in a whole mj_step; the kinematics then recomputed for the
+            // state it reached, at twice the cost.
+            self.data.step();
+            self.data.forward();
+        } else {
+            // mj_step is mj_step1 (positions, velocities: kinematics, contacts) then mj_step2
+            // (forces, integration), so after it MuJoCo's bodies, sites and contacts are those
+            // of the state before the step while qpos and qvel are of the one after. Run as
+            // step2 then step1 (step1 of this state done by the last step or by a `forward`),
+            // the physics is the same and everything read after a step is of one instant, as a
+            // robot's sensors read it.
+            self.data.step2();
+            self.data.step1();
+        }
         self.physics_time += t.elapsed();
         self.health()
     }

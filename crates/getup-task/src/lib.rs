@@ -9,6 +9,7 @@ pub mod config;
 pub mod curve;
 pub mod env;
 pub mod init;
+pub mod policy_robot;
 pub mod protocol;
 pub mod randomize;
 pub mod reward;

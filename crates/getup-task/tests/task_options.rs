@@ -237,8 +237,10 @@ fn the_stance_bonus_ramp_end_sets_how_far_off_a_joint_is_still_paid() {
         }
         let upright = reward_term(&e, "success_bonus");
         let bent: Vec<f32> = still.iter().map(|a| (a + 0.6).min(1.0)).collect();
-        for _ in 0..3 {
-            e.step(&bent, &mut obs);
+        // Two steps: the joints are past the narrow ramp's end while A1 still stands by IV.E
+        // (at the third it has lost it, and neither ramp pays).
+        for _ in 0..2 {
+            assert!(e.step(&bent, &mut obs).success);
         }
         (upright, reward_term(&e, "success_bonus"))
     };
