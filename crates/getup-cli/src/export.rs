@@ -63,6 +63,18 @@ pub fn kinematics(robot: &Robot) -> Result<Kinematics> {
                     name(MjtObjBase::mjOBJ_BODY, b)
                 );
             }
+            // MuJoCo turns a hinge by q - ref; policy.yaml's hinges turn by q.
+            let reference = m.qpos0()[qpos];
+            if reference != 0.0 {
+                bail!(
+                    "joint `{}` of body `{}` has ref=\"{reference}\": policy.yaml's kinematics \
+                     turn a hinge by its angle, so the exported extremities would be off by it; \
+                     give the joint no ref in the MJCF (its range and the spec's postures in \
+                     the angles that gives)",
+                    name(MjtObjBase::mjOBJ_JOINT, j),
+                    name(MjtObjBase::mjOBJ_BODY, b)
+                );
+            }
             let Some(index) = robot.joints.iter().position(|ji| ji.qpos == qpos) else {
                 bail!(
                     "joint `{}` of body `{}` is not one of the spec's joints",
@@ -389,4 +401,34 @@ pub fn export(policy: &Path, out: &Path) -> Result<()> {
     )?;
     crate::run_config::write_file_atomically(&out.join(YAML_FILE), desc.to_yaml().as_bytes())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hinge_with_a_ref_is_refused_by_name() {
+        let a1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1");
+        let dir = std::env::temp_dir().join(format!("getup-export-ref-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(a1.join("robot.toml"), dir.join("robot.toml")).unwrap();
+        let model = std::fs::read_to_string(a1.join("a1.xml")).unwrap();
+        let with_ref = model.replace(
+            r#"<joint name="FR_hip_joint" class="abduction"/>"#,
+            r#"<joint name="FR_hip_joint" class="abduction" ref="0.1"/>"#,
+        );
+        assert_ne!(model, with_ref);
+        std::fs::write(dir.join("a1.xml"), &model).unwrap();
+        assert!(kinematics(&Robot::load(&dir).unwrap()).is_ok());
+        std::fs::write(dir.join("a1.xml"), with_ref).unwrap();
+        let err = kinematics(&Robot::load(&dir).unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("FR_hip_joint") && err.contains("ref=\"0.1\""),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
