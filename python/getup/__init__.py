@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import json
+import os
 import warnings
 from typing import Any, Optional
 
@@ -116,7 +117,9 @@ class Policy:
         self._policy = _getup.Policy(str(path))
         self.robot = self._policy.robot
         # The robot it runs on: the copy inside the policy folder, as `getup eval` loads it.
-        self.robot_source = self._policy.robot_source
+        source = self._policy.robot_source
+        # A folder, made absolute (a later chdir leaves it found); else a bundled robot's name.
+        self.robot_source = os.path.abspath(source) if os.path.isdir(source) else source
         self.task = json.loads(self._policy.task_json)
         if self._policy.robot_note is not None:
             warnings.warn(self._policy.robot_note, stacklevel=2)

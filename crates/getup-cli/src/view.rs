@@ -95,7 +95,10 @@ pub fn view(
                         if s.success { "standing" } else { "recovering" }
                     );
                 }
-                viewer.sync_data(env.world_mut().data_mut());
+                let data = env.world_mut().data_mut();
+                viewer.sync_data(data);
+                // The viewer may have moved a joint: the next step starts from this state.
+                data.forward();
                 if let Err(e) = viewer.render() {
                     failure = Some(anyhow!("viewer: {e:?}"));
                     return false;

@@ -379,8 +379,8 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_drive_or_filter_is_refused_by_na
     let out = exported(&SIGMABAN, "format");
     let path = out.join("policy.yaml");
     let desc = Description::load(&path).unwrap();
-    // Sigmaban's servos are voltage-driven, which came in format 4 (older readers refuse
-    // the field, so they must be told by the format).
+    // Sigmaban's servos are voltage-driven, announced by format 4 (readers from before the
+    // field refuse it: the format tells them the file is newer than they are).
     assert!(
         desc.joints
             .iter()
@@ -447,13 +447,12 @@ fn an_older_policy_yaml_reads_and_a_bad_balance_drive_or_filter_is_refused_by_na
         e.contains("joints[3]") && e.contains(".drive: `pwm`"),
         "{e}"
     );
+    // getup wrote drives into format-3 files before format 4 announced them: they still read.
     let mut older_with_drive = desc.clone();
     older_with_drive.format = 3;
-    let e = refused(&older_with_drive);
-    assert!(
-        e.contains("joints[0]") && e.contains("came in format 4"),
-        "{e}"
-    );
+    let earlier = out.join("earlier.yaml");
+    std::fs::write(&earlier, older_with_drive.to_yaml()).unwrap();
+    assert!(Description::load(&earlier).is_ok());
     let mut third_order = desc.clone();
     third_order.state_filter.order = 3;
     assert!(refused(&third_order).contains("state_filter.order: 3"));

@@ -274,7 +274,8 @@ impl Controller {
         })
     }
 
-    /// The balance reflex's input the next PD period will act on (None: it will not act).
+    /// The balance reflex's input from the last reading, which the last [`Self::step`] acted on
+    /// (None: it did not act).
     pub fn balance_input(&self) -> Option<BalanceInput> {
         self.balance_input
     }
@@ -287,6 +288,11 @@ impl Controller {
         self.filtered.copy_from_slice(&self.raw);
         let n = self.commanded.len();
         let hold = targets.unwrap_or(s.joint_positions);
+        assert!(
+            hold.len() >= n,
+            "reset's targets hold {} values; the policy's robot has {n} joints",
+            hold.len()
+        );
         self.commanded.copy_from_slice(&hold[..n]);
         self.action_filter.reset(&self.commanded);
         self.targets.copy_from_slice(&self.commanded);

@@ -12,8 +12,9 @@ pub const FORMAT: u32 = 4;
 pub const PD_TARGETS: &str = "pd_targets";
 pub const PD_TARGETS_FORMAT: u32 = 3;
 
-/// The one `drive` a joint names (absent: a torque-controlled actuator), and the format it came
-/// in.
+/// The one `drive` a joint names (absent: a torque-controlled actuator), and the format that
+/// announces it to older readers (getup wrote it into format-2 and -3 files before, which still
+/// read: the controller does not use it).
 pub const VOLTAGE_DRIVE: &str = "voltage";
 pub const DRIVE_FORMAT: u32 = 4;
 
@@ -276,13 +277,6 @@ impl Description {
                     "joints[{i}] ({}).drive: `{drive}` (`{VOLTAGE_DRIVE}`, or absent for a \
                      torque-controlled actuator)",
                     j.name
-                ));
-            }
-            if self.format < DRIVE_FORMAT {
-                return Err(format!(
-                    "joints[{i}] ({}).drive: a format-{} file has no drive (it came in format \
-                     {DRIVE_FORMAT})",
-                    j.name, self.format
                 ));
             }
         }

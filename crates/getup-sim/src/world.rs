@@ -15,6 +15,13 @@ pub enum StepHealth {
     Unstable,
 }
 
+/// MuJoCo's warnings of a state it reset because it went bad.
+const BAD_STATE_WARNINGS: [mjtWarning; 3] = [
+    mjtWarning::mjWARN_BADQACC,
+    mjtWarning::mjWARN_BADQPOS,
+    mjtWarning::mjWARN_BADQVEL,
+];
+
 pub struct World {
     pub robot: Arc<Robot>,
     data: MjData<Box<MjModel>>,
@@ -95,7 +102,7 @@ impl World {
             qpos[j.qpos] = q;
         }
         self.torques.iter_mut().for_each(|t| *t = 0.0);
-        self.clear_bad_acceleration();
+        self.clear_bad_state_warnings();
         self.data.forward();
         self.refresh_contacts();
     }
@@ -162,9 +169,12 @@ impl World {
         self.data.kinematics();
         self.data.collision();
         let body_of = self.robot.model.geom_bodyid();
-        self.data.contact().iter().any(|c| {
+        let collides = self.data.contact().iter().any(|c| {
             body_of[c.geom1 as usize] != 0 && body_of[c.geom2 as usize] != 0 && c.dist < 0.0
-        })
+        });
+        // The next step starts from a whole `mj_step1` of this state (see `pd_step`).
+        self.data.forward();
+        collides
     }
 
     /// How PD torques are limited from now on (see [`MotorModel`]).
@@ -272,7 +282,7 @@ impl World {
     }
 
     /// The centre of mass's offset from the feet's midpoint and its velocity, (forward, left)
-    /// in the feet's mean heading (m, m/s), from the last step's kinematics; None unless the feet
+    /// in the feet's mean heading (m, m/s), from the current state's kinematics; None unless the feet
     /// are the only bodies on the ground.
     pub fn com_over_feet(&mut self) -> Option<([f64; 2], [f64; 2])> {
         if !self.feet_alone_on_ground() {
@@ -336,13 +346,17 @@ impl World {
         }
     }
 
-    /// Whether the step just taken went numerically wrong: MuJoCo flagged a bad acceleration
-    /// (and, by its auto-reset, put the robot back at the model's pose), or the state is no
-    /// longer finite. Judged afresh on every step: the flag is cleared each time it is read,
-    /// since MuJoCo's auto-reset leaves its count at 1 and a comparison with the last count
-    /// would miss every blow-up after the first.
+    /// Whether the step just taken went numerically wrong: MuJoCo flagged a bad acceleration,
+    /// position or velocity (and, by its auto-reset, put the robot back at the model's pose; the
+    /// position and velocity checks run in `mj_step1`, at the end of a step here), or the state
+    /// is no longer finite. Judged afresh on every step: the flags are cleared each time they
+    /// are read, since MuJoCo's auto-reset leaves a count at 1 and a comparison with the last
+    /// count would miss every blow-up after the first.
     fn health(&mut self) -> StepHealth {
-        let bad = self.data.warning()[mjtWarning::mjWARN_BADQACC as usize].number > 0;
+        let warnings = self.data.warning();
+        let bad = BAD_STATE_WARNINGS
+            .iter()
+            .any(|&w| warnings[w as usize].number > 0);
         let finite = self
             .data
             .qpos()
@@ -350,7 +364,7 @@ impl World {
             .chain(self.data.qvel())
             .all(|x| x.is_finite());
         if bad {
-            self.clear_bad_acceleration();
+            self.clear_bad_state_warnings();
         }
         if bad || !finite {
             StepHealth::Unstable
@@ -359,8 +373,11 @@ impl World {
         }
     }
 
-    fn clear_bad_acceleration(&mut self) {
-        self.data.warning_mut()[mjtWarning::mjWARN_BADQACC as usize].number = 0;
+    fn clear_bad_state_warnings(&mut self) {
+        let warnings = self.data.warning_mut();
+        for w in BAD_STATE_WARNINGS {
+            warnings[w as usize].number = 0;
+        }
     }
 
     /// Recomputes which bodies touch the ground from MuJoCo's contact list.
@@ -411,6 +428,8 @@ impl World {
     /// Sets gravity (m/s^2), for experiments and tests.
     pub fn set_gravity(&mut self, g: Vec3) {
         self.data.model_opt_mut().gravity = g;
+        // Gravity enters the bias forces `mj_step1` computed for this state.
+        self.data.forward();
     }
 
     /// Total linear momentum of the robot (kg m/s), from the base subtree's centre-of-mass velocity.
@@ -508,7 +527,7 @@ impl World {
             )
             .map_err(|e| format!("restoring a simulation state: {e}"))?;
         self.torques.iter_mut().for_each(|t| *t = 0.0);
-        self.clear_bad_acceleration();
+        self.clear_bad_state_warnings();
         self.data.forward();
         self.refresh_contacts();
         Ok(())
