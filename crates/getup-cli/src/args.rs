@@ -115,8 +115,8 @@ pub(crate) enum Command {
         /// The robot's name (default: the URDF's).
         #[arg(long)]
         name: Option<String>,
-        /// Standing joint angles (rad): `joint=angle,...`, or one angle per revolute joint in the
-        /// URDF's order; unnamed joints stand at 0.
+        /// Standing joint angles (rad): `joint=angle,...`, or one angle per revolute joint in
+        /// MuJoCo's depth-first order of the URDF's links (printed); unnamed joints stand at 0.
         #[arg(long, num_args = 1.., allow_hyphen_values = true)]
         stand: Vec<String>,
     },

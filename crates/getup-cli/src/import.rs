@@ -7,7 +7,8 @@ use getup_sim::import::{ImportOptions, import_urdf, write_robot_folder};
 use std::path::Path;
 use std::sync::Arc;
 
-/// `--stand` values: `joint=angle` pairs, or one angle per revolute joint in the URDF's order.
+/// `--stand` values: `joint=angle` pairs, or one angle per revolute joint in `joints`' order
+/// (MuJoCo's depth-first body order of the URDF's links).
 pub fn parse_stand(items: &[String], joints: &[String]) -> Result<Vec<(String, f64)>> {
     let items: Vec<&str> = items
         .iter()
@@ -18,8 +19,8 @@ pub fn parse_stand(items: &[String], joints: &[String]) -> Result<Vec<(String, f
     if items.iter().all(|s| s.parse::<f64>().is_ok()) && !items.is_empty() {
         if items.len() != joints.len() {
             bail!(
-                "--stand gives {} angles; the URDF has {} revolute joints ({}): give one per \
-                 joint in that order, or `joint=angle` pairs",
+                "--stand gives {} angles; the URDF has {} revolute joints ({}, MuJoCo's \
+                 depth-first order): give one per joint in that order, or `joint=angle` pairs",
                 items.len(),
                 joints.len(),
                 joints.join(", ")
@@ -60,6 +61,16 @@ pub fn import(urdf: &Path, out: &Path, name: Option<String>, stand: &[String]) -
         stand: parse_stand(stand, &probe.joints)?,
         settled_height: None,
     };
+    if !options.stand.is_empty() {
+        // Angles given by position go in MuJoCo's depth-first order, which need not be the
+        // URDF's: say which joint took which.
+        let pairs: Vec<String> = options
+            .stand
+            .iter()
+            .map(|(j, a)| format!("{j}={a}"))
+            .collect();
+        eprintln!("standing angles: {}", pairs.join(", "));
+    }
     let kinematic = import_urdf(urdf, &options)?;
     let spec = write_robot_folder(&kinematic, out, false)?;
     // Measure the standing height with getup's own PD loop and write it in.

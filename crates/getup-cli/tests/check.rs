@@ -74,7 +74,12 @@ fn broken_robots_fail_with_the_check_named_and_a_fix() {
         ),
         (
             "foot",
-            |s| s.replace("feet = [\"FR_foot\",", "feet = [\"FR_calf\","),
+            // The calf as a foot, so no longer an upper-body segment (a foot there is refused
+            // at load).
+            |s| {
+                s.replace("feet = [\"FR_foot\",", "feet = [\"FR_calf\",")
+                    .replace("\"FR_calf\", \"FL_calf\"", "\"FL_calf\"")
+            },
             "FR_foot touches the ground and is not listed in [bodies] feet",
             "list that body under [bodies] feet",
         ),

@@ -99,6 +99,29 @@ impl Robot {
                 ),
             });
         }
+        // getup adds the ground (and any terrain); a second one doubles every ground contact
+        // under MuJoCo's softer default contact settings.
+        let own_ground = (0..model.ngeom() as usize).find(|&g| {
+            let kind = model.geom_type()[g];
+            model.geom_bodyid()[g] == 0
+                && (kind == MjtGeomBase::mjGEOM_PLANE || kind == MjtGeomBase::mjGEOM_HFIELD)
+                && !matches!(
+                    model.id_to_name(MjtObjBase::mjOBJ_GEOM, g),
+                    Some(FLOOR | TERRAIN)
+                )
+        });
+        if let Some(g) = own_ground {
+            return Err(SimError::Unusable {
+                file: model_path.clone(),
+                message: format!(
+                    "the model brings its own ground (geom {g}, `{}`); getup adds the ground and \
+                     terrain itself: remove it",
+                    model
+                        .id_to_name(MjtObjBase::mjOBJ_GEOM, g)
+                        .unwrap_or("unnamed")
+                ),
+            });
+        }
         let body_id = |field: &str, name: &str| {
             model
                 .name_to_id(MjtObjBase::mjOBJ_BODY, name)
@@ -350,7 +373,11 @@ fn compile_scene(model_path: &Path, terrain: Option<&Terrain>) -> Result<MjModel
         .with_solref([0.005, 1.0])
         .with_friction([1.0, 0.005, 0.0001])
         .set_name(FLOOR)
-        .map_err(|e| model_err(e.to_string()))?;
+        .map_err(|e| {
+            model_err(format!(
+                "{e} (getup adds the ground, a plane named `{FLOOR}`: remove the model's own)"
+            ))
+        })?;
     world
         .add_light()
         .with_pos([0.0, -1.0, 3.0])

@@ -318,6 +318,18 @@ impl RobotSpec {
                 "at least one foot body is needed".into(),
             );
         }
+        if let Some(foot) = self
+            .bodies
+            .feet
+            .iter()
+            .find(|f| self.bodies.upper_body.contains(f))
+        {
+            // A foot there would end the body-contact reward whenever the robot stands.
+            return err(
+                "bodies.upper_body".into(),
+                format!("`{foot}` is a foot (bodies.feet): a foot may touch the ground"),
+            );
+        }
         for (name, t) in self.reward.rbf_terms() {
             if !(t.weight.is_finite() && t.weight >= 0.0) {
                 return err(

@@ -215,3 +215,42 @@ fn a_standing_posture_that_is_not_a_posture_is_named_with_the_choices() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_foot_listed_as_upper_body_is_refused_by_field() {
+    let (_, field, msg) = field_error(load_modified(
+        |s| {
+            s.replacen(
+                "upper_body = [\"trunk\", ",
+                "upper_body = [\"trunk\", \"FR_foot\", ",
+                1,
+            )
+        },
+        |m| m,
+    ));
+    assert_eq!(field, "bodies.upper_body");
+    assert!(msg.contains("`FR_foot` is a foot"), "{msg}");
+}
+
+#[test]
+fn a_model_that_brings_its_own_ground_is_told_to_remove_it() {
+    for (geom, says) in [
+        (
+            r#"<geom name="ground" type="plane" size="5 5 0.1"/>"#,
+            "own ground",
+        ),
+        (
+            r#"<geom name="floor" type="plane" size="5 5 0.1"/>"#,
+            "remove the model's own",
+        ),
+    ] {
+        let err = load_modified(
+            |s| s,
+            |m| m.replacen("<worldbody>", &format!("<worldbody>{geom}"), 1),
+        )
+        .err()
+        .expect("the model has a ground of its own")
+        .to_string();
+        assert!(err.contains(says) && err.contains("a1.xml"), "{err}");
+    }
+}

@@ -9,6 +9,10 @@ use getup_sim::MotorModel;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
+/// `action_center_posture`'s default: the robot's stand, the posture its spec's
+/// `[base] standing_posture` names (itself "standing" unless the spec says otherwise).
+pub const STANDING: &str = "standing";
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TaskConfig {
@@ -75,7 +79,8 @@ pub struct TaskConfig {
     /// range (III.C: "re-scaled to the limits of each joint"), linearly on either side of this
     /// centre, so an untrained policy commands roughly this posture instead of the middle of
     /// every range (for A1 the middle of the thigh range points the legs backwards).
-    /// None (in a TOML file: `""`): the middle of each range, as in the paper.
+    /// None (in a TOML file: `""`): the middle of each range, as in the paper; [`STANDING`]:
+    /// the robot's stand, whatever its spec names it.
     pub action_center_posture: Option<String>,
     /// Removed: a cubic action map around the centre posture (Sigmaban and Valkyrie runs,
     /// docs/humanoids.md). Read from older files; refused there unless unset.
@@ -198,7 +203,7 @@ impl Default for TaskConfig {
             failed_start_tries: Retired::Inert,
             rsi_settle_seconds: 0.0,
             rsi_max_tries: Retired::Inert,
-            action_center_posture: Some("standing".into()),
+            action_center_posture: Some(STANDING.into()),
             action_center_slope: Retired::Inert,
             success_bonus: 0.0,
             success_bonus_test: SuccessTest::Stance,

@@ -380,3 +380,38 @@ fn the_observed_pd_targets_follow_table_one_and_are_the_targets_tracked() {
     assert_eq!(c[45..], d[45..], "noise reached the targets");
     assert_eq!(c[45..], targets(&noisy)[..]);
 }
+
+#[test]
+fn a_stand_by_another_name_is_the_action_centre_and_passes_getup_check() {
+    // A user's spec that calls its stand "stand" ([base] standing_posture) with the task's
+    // defaults: the zero action holds that posture and every check passes.
+    let a1_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1");
+    let dir = std::env::temp_dir().join(format!("getup-stand-name-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = std::fs::read_to_string(a1_dir.join("robot.toml")).unwrap();
+    let renamed = spec.replace("\"standing\"", "\"stand\"").replacen(
+        "[base]\n",
+        "[base]\nstanding_posture = \"stand\"\n",
+        1,
+    );
+    assert!(!renamed.contains("\"standing\""));
+    std::fs::write(dir.join("robot.toml"), renamed).unwrap();
+    std::fs::copy(a1_dir.join("a1.xml"), dir.join("a1.xml")).unwrap();
+    let robot = std::sync::Arc::new(getup_sim::Robot::load(&dir).unwrap());
+    let e = FallRecovery::new(
+        robot.clone(),
+        TaskConfig::default(),
+        InitMode::Posture("stand".into()),
+    )
+    .unwrap();
+    let stand = robot.spec.posture("stand").unwrap();
+    for (i, &q) in stand.joints.iter().enumerate() {
+        assert!((e.action_to_target(i, 0.0) - q).abs() < 1e-2, "joint {i}");
+    }
+    let failed: Vec<_> = getup_task::check::check_robot(&robot)
+        .into_iter()
+        .filter(|c| !c.passed)
+        .collect();
+    assert!(failed.is_empty(), "{failed:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -226,12 +226,18 @@ impl FallRecovery {
                 .map(|j| 0.5 * (j.action_range[0] + j.action_range[1]))
                 .collect(),
             Some(name) => {
+                // The default names the robot's stand, whatever its spec calls it.
+                let name = if name == crate::config::STANDING {
+                    &robot.spec.base.standing_posture
+                } else {
+                    name
+                };
                 let p = robot.spec.posture(name).ok_or_else(|| {
                     format!(
-                        "action_center_posture: robot `{}` has no posture `{name}` (the stand is \
-                         the posture named `standing`, or set [base] standing_posture and \
-                         [task] action_center_posture; docs/robots.md)",
-                        robot.name()
+                        "action_center_posture: robot `{}` has no posture `{name}` (\"{}\" is \
+                         the robot's [base] standing_posture; docs/robots.md)",
+                        robot.name(),
+                        crate::config::STANDING
                     )
                 })?;
                 // Strictly inside the range, so both halves of the map have a slope.
