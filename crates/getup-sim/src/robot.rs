@@ -191,20 +191,46 @@ impl Robot {
                 action_range,
             });
         }
-        let hinge_count = (0..model.njnt() as usize)
-            .filter(|&j| {
-                matches!(
+        let joint_name = |j: usize| {
+            model
+                .id_to_name(MjtObjBase::mjOBJ_JOINT, j)
+                .unwrap_or("unnamed")
+        };
+        // Every joint but the base's free one is a motor the spec lists: one left out (or a
+        // ball joint, which no PD law drives) would move unactuated.
+        if let Some(j) = (0..model.njnt() as usize).find(|&j| {
+            j != base_joint
+                && !matches!(
                     model.jnt_type()[j],
                     MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE
                 )
+        }) {
+            return Err(SimError::Unusable {
+                file: model_path.clone(),
+                message: format!(
+                    "joint `{}` is neither a hinge nor a slide (nor the base's free joint): \
+                     getup drives hinges and slides only",
+                    joint_name(j)
+                ),
+            });
+        }
+        let unlisted: Vec<&str> = (0..model.njnt() as usize)
+            .filter(|&j| {
+                j != base_joint
+                    && !joints
+                        .iter()
+                        .any(|ji| ji.qpos == model.jnt_qposadr()[j] as usize)
             })
-            .count();
-        if hinge_count != joints.len() {
+            .map(joint_name)
+            .collect();
+        if !unlisted.is_empty() {
             return Err(f(
                 "joints".into(),
                 format!(
-                    "lists {} joints but the model has {hinge_count} hinge/slide joints",
-                    joints.len()
+                    "lists {} joints; the model's {} are not among them: every joint but the \
+                     base's needs a [[joints]] entry (its motor)",
+                    joints.len(),
+                    unlisted.join(", ")
                 ),
             ));
         }

@@ -254,3 +254,42 @@ fn a_model_that_brings_its_own_ground_is_told_to_remove_it() {
         assert!(err.contains(says) && err.contains("a1.xml"), "{err}");
     }
 }
+
+#[test]
+fn a_joint_the_spec_leaves_out_or_a_ball_joint_is_named() {
+    // A toe hinge the spec does not list would move unactuated.
+    let err = load_modified(
+        |s| s,
+        |m| {
+            m.replacen(
+                r#"<body name="FR_foot" pos="0 0 -0.2">"#,
+                r#"<body name="FR_foot" pos="0 0 -0.2"><joint name="FR_toe" axis="0 1 0"/>"#,
+                1,
+            )
+        },
+    )
+    .err()
+    .expect("a joint is left out")
+    .to_string();
+    assert!(
+        err.contains("FR_toe are not among them") && err.contains("joints"),
+        "{err}"
+    );
+    let err = load_modified(
+        |s| s,
+        |m| {
+            m.replacen(
+                r#"<body name="FR_foot" pos="0 0 -0.2">"#,
+                r#"<body name="FR_foot" pos="0 0 -0.2"><joint name="FR_ankle_ball" type="ball"/>"#,
+                1,
+            )
+        },
+    )
+    .err()
+    .expect("a ball joint")
+    .to_string();
+    assert!(
+        err.contains("`FR_ankle_ball` is neither a hinge nor a slide"),
+        "{err}"
+    );
+}
