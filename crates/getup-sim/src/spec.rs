@@ -413,6 +413,17 @@ impl RobotSpec {
             {
                 return err(f("joints"), "angles must be finite".into());
             }
+            // Radians: a roll past pi or a pitch past pi/2 is another orientation written
+            // twice, or degrees (3.1416 for pi passes).
+            use std::f64::consts::{FRAC_PI_2, PI};
+            for (name, angle, limit) in [("roll", p.roll, PI), ("pitch", p.pitch, FRAC_PI_2)] {
+                if angle.abs() > limit + 1e-3 {
+                    return err(
+                        f(name),
+                        format!("{angle} is outside [-{limit:.4}, {limit:.4}] (radians)"),
+                    );
+                }
+            }
             if self.postures[..i].iter().any(|o| o.name == p.name) {
                 return err(f("name"), "posture listed twice".into());
             }

@@ -293,3 +293,22 @@ fn a_joint_the_spec_leaves_out_or_a_ball_joint_is_named() {
         "{err}"
     );
 }
+
+#[test]
+fn a_posture_angle_in_degrees_is_refused_by_field() {
+    let (_, field, msg) = field_error(load_modified(
+        |s| {
+            s.replacen(
+                "name = \"sitting\"\nroll = 0.0",
+                "name = \"sitting\"\nroll = 90.0",
+                1,
+            )
+        },
+        |m| m,
+    ));
+    assert!(
+        field.starts_with("postures[") && field.contains(".roll (sitting)"),
+        "{field}"
+    );
+    assert!(msg.contains("radians"), "{msg}");
+}
