@@ -20,11 +20,15 @@ pub(crate) enum Recipe {
 }
 
 impl Recipe {
-    /// The recipe of the robot `name` (a bundled name or a folder), by its number of feet.
+    /// The recipe of the robot `name` (a bundled name or a folder): its kind as its `[reward]
+    /// weights` names Table V's column, else by its number of feet (a biped whose feet are
+    /// heel and toe bodies names its column).
     pub(crate) fn of(name: &str) -> Result<Recipe> {
         let robot = getup_sim::Robot::load(&getup_sim::find_robot(name)?)?;
-        Ok(match robot.spec.bodies.feet.len() {
-            0..=2 => Recipe::Humanoid,
+        Ok(match robot.spec.reward.column.as_deref() {
+            Some("humanoid") => Recipe::Humanoid,
+            Some("quadruped") => Recipe::Quadruped,
+            _ if robot.spec.bodies.feet.len() <= 2 => Recipe::Humanoid,
             _ => Recipe::Quadruped,
         })
     }
@@ -336,6 +340,25 @@ mod tests {
 #[cfg(test)]
 mod recipe_tests {
     use super::*;
+
+    #[test]
+    fn the_recipe_follows_the_kind_the_spec_names_before_its_count_of_feet() {
+        let a1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1");
+        let dir = std::env::temp_dir().join(format!("getup-recipe-kind-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(a1.join("a1.xml"), dir.join("a1.xml")).unwrap();
+        let spec = std::fs::read_to_string(a1.join("robot.toml")).unwrap();
+        let folder = dir.to_str().unwrap();
+        std::fs::write(dir.join("robot.toml"), &spec).unwrap();
+        assert_eq!(Recipe::of(folder).unwrap(), Recipe::Quadruped);
+        // Four feet, but the spec names the humanoid column of Table V (a biped with heel and
+        // toe bodies would).
+        let humanoid = spec.replace("weights = \"quadruped\"", "weights = \"humanoid\"");
+        assert_ne!(humanoid, spec);
+        std::fs::write(dir.join("robot.toml"), humanoid).unwrap();
+        assert_eq!(Recipe::of(folder).unwrap(), Recipe::Humanoid);
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn each_robot_kind_trains_with_its_recipe_unless_told_otherwise() {

@@ -34,6 +34,9 @@ pub struct RewardSpec {
     pub head_height: Option<RbfTerm>,
     pub left_foot_placement: Option<RbfTerm>,
     pub right_foot_placement: Option<RbfTerm>,
+    /// The column of Table V the weights came from (`weights = "..."`): the paper's robot kind.
+    #[serde(skip)]
+    pub column: Option<String>,
 }
 
 /// Table V's weight columns (quadruped, humanoid), written once.
@@ -67,7 +70,10 @@ impl TryFrom<RewardFile> for RewardSpec {
                 format!("reward.weights: no column `{kind}` in Table V (one of {kinds:?})")
             })?),
         };
-        let mut spec = RewardSpec::default();
+        let mut spec = RewardSpec {
+            column: file.weights.clone(),
+            ..RewardSpec::default()
+        };
         for (name, term) in &file.terms {
             let weight = match (term.weight, column) {
                 (Some(w), _) => w,
