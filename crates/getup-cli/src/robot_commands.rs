@@ -58,6 +58,17 @@ pub(crate) fn check(name: &str, postures: Option<&Path>) -> Result<()> {
     // Training settings the folder ships are part of being ready to train: a bad one fails
     // here, naming its file and field, not at the first `getup train`.
     crate::default_train_config(name, None, 0, false)?;
+    let recipe = crate::settings::Recipe::of(name)?;
+    let kind = match recipe {
+        crate::settings::Recipe::Quadruped => "quadruped",
+        crate::settings::Recipe::Humanoid => "humanoid",
+    };
+    println!(
+        "trains as a {kind} without --config: --init {} and {} ([reward] weights names the kind, \
+         else the count of feet)",
+        recipe.init(),
+        recipe.file().0
+    );
     if let Some(file) = crate::settings::robot_train_file(name)? {
         println!("{}: valid training settings", file.display());
     }

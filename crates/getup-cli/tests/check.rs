@@ -41,6 +41,10 @@ fn a_bundled_robot_passes() {
     let (ok, out, err) = check("a1");
     assert!(ok, "{out}{err}");
     assert!(out.contains("all 15 checks passed"), "{out}");
+    assert!(
+        out.contains("trains as a quadruped without --config: --init ksi+rsi"),
+        "{out}"
+    );
     assert!(!out.contains("FAIL"));
 }
 
