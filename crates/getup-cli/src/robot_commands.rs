@@ -59,13 +59,10 @@ pub(crate) fn check(name: &str, postures: Option<&Path>) -> Result<()> {
     // here, naming its file and field, not at the first `getup train`.
     crate::default_train_config(name, None, 0, false)?;
     let recipe = crate::settings::Recipe::of(name)?;
-    let kind = match recipe {
-        crate::settings::Recipe::Quadruped => "quadruped",
-        crate::settings::Recipe::Humanoid => "humanoid",
-    };
     println!(
-        "trains as a {kind} without --config: --init {} and {} ([reward] weights names the kind, \
+        "trains as a {} without --config: --init {} and {} ([reward] weights names the kind, \
          else the count of feet)",
+        recipe.kind(),
         recipe.init(),
         recipe.file().0
     );

@@ -25,12 +25,22 @@ impl Recipe {
     /// heel and toe bodies names its column).
     pub(crate) fn of(name: &str) -> Result<Recipe> {
         let robot = getup_sim::Robot::load(&getup_sim::find_robot(name)?)?;
-        Ok(match robot.spec.reward.column.as_deref() {
-            Some("humanoid") => Recipe::Humanoid,
-            Some("quadruped") => Recipe::Quadruped,
-            _ if robot.spec.bodies.feet.len() <= 2 => Recipe::Humanoid,
-            _ => Recipe::Quadruped,
-        })
+        let named = [Recipe::Quadruped, Recipe::Humanoid]
+            .into_iter()
+            .find(|r| robot.spec.reward.column.as_deref() == Some(r.kind()));
+        Ok(named.unwrap_or(if robot.spec.bodies.feet.len() <= 2 {
+            Recipe::Humanoid
+        } else {
+            Recipe::Quadruped
+        }))
+    }
+
+    /// The kind's name: its column of Table V (`robots/table-v.toml`).
+    pub(crate) fn kind(self) -> &'static str {
+        match self {
+            Recipe::Quadruped => "quadruped",
+            Recipe::Humanoid => "humanoid",
+        }
     }
 
     pub(crate) fn init(self) -> InitMode {

@@ -72,8 +72,11 @@ pub struct BaseSpec {
     pub standing_posture: String,
 }
 
+/// The name of the robot's stand unless `[base] standing_posture` gives another.
+pub const STANDING_POSTURE: &str = "standing";
+
 fn default_standing_posture() -> String {
-    "standing".into()
+    STANDING_POSTURE.into()
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -10,8 +10,8 @@ use serde::{Deserialize, Deserializer, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 /// `action_center_posture`'s default: the robot's stand, the posture its spec's
-/// `[base] standing_posture` names (itself "standing" unless the spec says otherwise).
-pub const STANDING: &str = "standing";
+/// `[base] standing_posture` names (written as that field's own default name).
+pub const STANDING: &str = getup_sim::spec::STANDING_POSTURE;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
