@@ -263,7 +263,9 @@ impl<E: Env> Learner<E> {
 
     /// The actor and normaliser of the saved policy in `dir` as this learner's network takes
     /// them (inputs `appended` where given), and its header; refuses a policy whose actor is not
-    /// this run's network (sizes, hidden layers, log-std bounds).
+    /// this run's network (sizes, hidden layers). The log-std bounds may differ: they shape the
+    /// exploration only (the same raw output maps to a std inside the run's bounds), not the mean
+    /// the policy deploys, so a fine-tuning may explore more quietly than its policy did.
     pub fn policy_actor(
         &self,
         dir: &Path,
@@ -289,31 +291,13 @@ impl<E: Env> Learner<E> {
             });
         }
         let (theirs, ours) = (&policy.meta.sac, &self.sac.cfg);
-        let mismatch = [
-            (
-                "hidden",
-                format!("{:?}", theirs.hidden),
-                format!("{:?}", ours.hidden),
-            ),
-            (
-                "log_std_min",
-                theirs.log_std_min.to_string(),
-                ours.log_std_min.to_string(),
-            ),
-            (
-                "log_std_max",
-                theirs.log_std_max.to_string(),
-                ours.log_std_max.to_string(),
-            ),
-        ]
-        .into_iter()
-        .find(|(_, a, b)| a != b);
-        if let Some((field, theirs, ours)) = mismatch {
+        if theirs.hidden != ours.hidden {
             return Err(CheckpointError::Mismatch {
                 path: dir.join(crate::checkpoint::META_FILE),
                 message: format!(
-                    "sac.{field} is {theirs}, this run's is {ours}: the run's actor must be the \
-                     policy's network (set [sac] {field} to match)"
+                    "sac.hidden is {:?}, this run's is {:?}: the run's actor must be the \
+                     policy's network (set [sac] hidden to match)",
+                    theirs.hidden, ours.hidden
                 ),
             });
         }

@@ -365,6 +365,23 @@ fn a_run_started_from_a_saved_policy_acts_as_it_and_holds_its_actor_while_the_cr
         e.contains("policy.json") && e.contains("sac.hidden is [16, 16]") && e.contains("[32, 32]"),
         "{e}"
     );
+    // Other log-std bounds are the same network: a quieter fine-tuning takes the actor as it is
+    // (the means it deploys unchanged; only the exploration's spread maps into its bounds).
+    let mut quiet = Learner::new(
+        LearnerConfig {
+            num_envs: 2,
+            ..Default::default()
+        },
+        SacConfig {
+            hidden: vec![16, 16],
+            log_std_max: 0.05f64.ln(),
+            ..Default::default()
+        },
+        vec![PointMass::new(), PointMass::new()],
+    );
+    quiet.start_from_policy(&dir, None).unwrap();
+    assert_eq!(quiet.sac.actor_params(), &actor_before[..]);
+    assert_eq!(quiet.sac.act(&normalised(&quiet), 1, true), saved_action);
     // As is one that observes less than the run, unless the inputs it lacks are appended.
     let appended = getup_rl::AppendedInputs { like: vec![0, 1] };
     let e = b

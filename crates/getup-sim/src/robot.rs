@@ -146,6 +146,25 @@ impl Robot {
             })?;
         let base_qpos = model.jnt_qposadr()[base_joint] as usize;
         let base_dof = model.jnt_dofadr()[base_joint] as usize;
+        // getup poses the base by its free joint's quaternion, which replaces the body's own
+        // `quat`: a base made upright by that quat would lie on its side in every start.
+        let [_, qx, qy, _] = model.qpos0()[base_qpos + 3..base_qpos + 7] else {
+            unreachable!("a free joint has a 4-component quaternion")
+        };
+        let up = 1.0 - 2.0 * (qx * qx + qy * qy);
+        if up < 0.999 {
+            return Err(f(
+                "base.body".into(),
+                format!(
+                    "body `{}` in {} is tilted by its `quat` (its z axis {:.0} degrees from \
+                     vertical); getup sets the base's orientation itself, so the body's own frame \
+                     must be upright (z up, x forward): rotate its geoms and child bodies instead",
+                    spec.base.body,
+                    model_path.display(),
+                    up.clamp(-1.0, 1.0).acos().to_degrees()
+                ),
+            ));
+        }
 
         let mut joints = Vec::with_capacity(spec.joints.len());
         for (i, js) in spec.joints.iter().enumerate() {

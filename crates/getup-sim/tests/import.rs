@@ -180,6 +180,37 @@ fn a_urdf_becomes_a_robot_folder_getup_loads() {
     );
 }
 
+/// A foot link that carries a massless frame (a sole or contact site, common in vendors' URDFs)
+/// is still the foot: the frame has no collision shape, so nothing below the foot touches.
+#[test]
+fn a_foot_with_a_massless_sole_frame_below_it_is_still_a_foot() {
+    let soles: String = ["FR", "FL", "RR", "RL"]
+        .iter()
+        .map(|l| {
+            format!(
+                "<joint name=\"{l}_sole_fixed\" type=\"fixed\"><origin xyz=\"0 0 -{FOOT_RADIUS}\"/>\
+                 <parent link=\"{l}_foot\"/><child link=\"{l}_sole\"/></joint><link name=\"{l}_sole\"/>"
+            )
+        })
+        .collect();
+    let urdf = write_urdf("sole", &quad_urdf(false, &soles));
+    let options = ImportOptions {
+        stand: stand(),
+        ..Default::default()
+    };
+    let im = import_urdf(&urdf, &options).unwrap();
+    let feet: Vec<String> = ["FR", "FL", "RR", "RL"]
+        .iter()
+        .map(|l| format!("{l}_foot"))
+        .collect();
+    assert_eq!(im.feet, feet, "review: {:?}", im.review);
+    assert!(
+        !im.review.iter().any(|r| r.contains("foot")),
+        "{:?}",
+        im.review
+    );
+}
+
 #[test]
 fn mesh_collisions_become_primitives_and_the_user_is_told() {
     let urdf = write_urdf("mesh", &quad_urdf(true, ""));

@@ -312,3 +312,28 @@ fn a_posture_angle_in_degrees_is_refused_by_field() {
     );
     assert!(msg.contains("radians"), "{msg}");
 }
+
+#[test]
+fn a_base_made_upright_by_its_quat_is_refused_but_a_yaw_is_not() {
+    let tilt = |quat: &'static str| {
+        move |m: String| {
+            m.replacen(
+                r#"<body name="trunk" pos="0 0 0.3""#,
+                &format!(r#"<body name="trunk" pos="0 0 0.3" quat="{quat}""#),
+                1,
+            )
+        }
+    };
+    // 90 degrees about x: the trunk's own frame lies on its side.
+    let (file, field, msg) = field_error(load_modified(|s| s, tilt("0.7071068 0.7071068 0 0")));
+    assert!(file.ends_with("robot.toml"), "{}", file.display());
+    assert_eq!(field, "base.body");
+    assert!(
+        msg.contains("tilted by its `quat`")
+            && msg.contains("90 degrees")
+            && msg.contains("a1.xml"),
+        "{msg}"
+    );
+    // 90 degrees about z turns the robot on the spot: still upright.
+    load_modified(|s| s, tilt("0.7071068 0 0 0.7071068")).expect("a yawed base loads");
+}

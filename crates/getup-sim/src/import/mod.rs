@@ -263,7 +263,8 @@ impl Standing {
     }
 }
 
-/// Feet: leaf bodies below at least one joint, touching the ground standing.
+/// Feet: bodies below at least one joint, touching the ground standing, with no collision shape
+/// below them (a leaf link, or one that carries only massless frames such as a sole site).
 fn find_feet(
     tree: &Tree,
     base: usize,
@@ -282,9 +283,13 @@ fn find_feet(
     let touch = (0.02 * standing.height).max(0.005);
     let near_ground =
         |b: usize, margin: f64| standing.lowest[b].is_some_and(|z| z < standing.ground + margin);
+    let shapes_below = |b: usize| {
+        tree.bodies()
+            .any(|c| c != b && tree.is_below(c, b) && standing.lowest[c].is_some())
+    };
     let feet: Vec<usize> = tree
         .bodies()
-        .filter(|&b| tree.children(b).is_empty() && below_joint(b))
+        .filter(|&b| !shapes_below(b) && below_joint(b))
         .filter(|&b| near_ground(b, touch))
         .collect();
     if feet.is_empty() {
@@ -293,8 +298,9 @@ fn find_feet(
             .find(|&b| near_ground(b, 1e-9))
             .unwrap_or(base);
         review.push(format!(
-            "no foot found: the lowest point standing is on `{}`, which is not a leaf link; give \
-             each foot its own link (a fixed joint and a collision sphere or box)",
+            "no foot found: the lowest point standing is on `{}`, which has links with collision \
+             shapes below it; give each foot its own link (a fixed joint and a collision sphere \
+             or box)",
             tree.name(lowest_body)
         ));
     } else if !(feet.len() == 2 || feet.len() == 4) {
