@@ -129,6 +129,10 @@ fn checked(cfg: run_config::TrainConfig, from: &str) -> Result<run_config::Train
     cfg.task
         .check()
         .map_err(|e| anyhow::anyhow!("{from}: [task] {e}"))?;
+    let hold = cfg.learner.hold_exploration;
+    if !(0.0..=1.0).contains(&hold) {
+        bail!("{from}: [learner] hold_exploration ({hold}) must lie in [0, 1]");
+    }
     if let Some(warm) = &cfg.warm_start {
         let (anchor, floor) = (warm.anchor, warm.anchor_floor);
         if !(anchor >= 0.0 && anchor.is_finite()) {

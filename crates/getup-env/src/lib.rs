@@ -37,6 +37,13 @@ pub trait Env: Send {
     fn action_reference(&self, _out: &mut [f32]) -> bool {
         false
     }
+    /// An action worth trying in this state that the policy may never try itself: the action
+    /// that holds the task's goal (for getting up, the standing posture's targets once the base
+    /// is upright). The learner's hold exploration takes it in some rounds instead of the
+    /// actor's. Returns false where there is none.
+    fn goal_action(&self, _out: &mut [f32]) -> bool {
+        false
+    }
     /// Named per-step metrics of the last step (e.g. each reward term), for logging.
     fn metrics(&self) -> Vec<(&'static str, f64)> {
         Vec::new()

@@ -52,6 +52,12 @@ pub struct LearnerConfig {
     pub uniform_warmup: bool,
     /// Gradient updates per collected transition (update-to-data ratio).
     pub updates_per_step: f64,
+    /// Beyond the paper: the share of collection rounds (each `round_steps` steps of one
+    /// environment) in which the environment's goal action ([`Env::goal_action`], for getting
+    /// up the standing posture's targets once upright) is taken wherever it is offered, instead
+    /// of the actor's. Off-policy data of the hold a policy that stands otherwise never tries,
+    /// so the critic learns what it is worth. 0: off (and the run as without it).
+    pub hold_exploration: f64,
     /// Seeds the networks, the environments' starts and the replay's draws. A run's settings
     /// file has one seed, the run's (`getup train` sets this from it), so this one is not
     /// written (older files that hold it still read).
@@ -73,6 +79,7 @@ impl Default for LearnerConfig {
             warmup_steps: 10_000,
             uniform_warmup: false,
             updates_per_step: 0.25,
+            hold_exploration: 0.0,
             seed: 0,
             round_steps: 16,
             overlap: true,
@@ -332,8 +339,17 @@ impl<E: Env> Learner<E> {
                     .collect()
             } else {
                 let frozen = self.sac.sampler(0);
+                let hold = self.cfg.hold_exploration;
                 (0..n)
-                    .map(|_| Explorer::Actor(frozen.reseeded(self.rng.random())))
+                    .map(|_| {
+                        let sampler = frozen.reseeded(self.rng.random());
+                        // No draw when off: runs without it stay as they were.
+                        if hold > 0.0 && self.rng.random::<f64>() < hold {
+                            Explorer::Hold(sampler)
+                        } else {
+                            Explorer::Actor(sampler)
+                        }
+                    })
                     .collect()
             };
             let normalizer = self.normalizer.clone();
@@ -471,6 +487,8 @@ enum Explorer {
     Actor(ActorSampler),
     /// Uniform in [-1, 1] (the uniform warm-up).
     Uniform(ChaCha8Rng),
+    /// The environment's goal action where it offers one, the actor's elsewhere.
+    Hold(ActorSampler),
 }
 
 /// Steps each environment `steps` times on its own, with its own explorer: no environment
@@ -505,7 +523,8 @@ fn collect<E: Env>(
                 Explorer::Uniform(rng) => act
                     .iter_mut()
                     .for_each(|v| *v = rng.random_range(-1.0..1.0)),
-                Explorer::Actor(sampler) => {
+                Explorer::Hold(_) if slot.env().goal_action(act) => {}
+                Explorer::Actor(sampler) | Explorer::Hold(sampler) => {
                     x.copy_from_slice(obs);
                     normalizer.apply(&mut x);
                     act.copy_from_slice(&sampler.act(&x, 1, false));

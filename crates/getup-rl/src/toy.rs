@@ -79,6 +79,12 @@ impl Env for PointMass {
         true
     }
 
+    /// Its goal's hold, zero force, offered once within 0.5 of the origin.
+    fn goal_action(&self, out: &mut [f32]) -> bool {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        self.p[0].hypot(self.p[1]) < 0.5
+    }
+
     /// The reward of the last step (as the task reports its terms) and the step count.
     fn metrics(&self) -> Vec<(&'static str, f64)> {
         let d2 = self.p[0] * self.p[0] + self.p[1] * self.p[1];

@@ -63,6 +63,7 @@ fn overlapped_collection_gives_the_same_run_as_serial() {
             warmup_steps: 64,
             uniform_warmup: false,
             updates_per_step: 0.5,
+            hold_exploration: 0.0,
             seed: 4,
             round_steps: 8,
             overlap,
@@ -93,6 +94,7 @@ fn a_run_does_not_depend_on_the_number_of_threads() {
             warmup_steps: 96,
             uniform_warmup,
             updates_per_step: 0.5,
+            hold_exploration: 0.0,
             seed: 9,
             round_steps: 8,
             overlap: true,
@@ -122,4 +124,50 @@ fn a_run_does_not_depend_on_the_number_of_threads() {
         assert!(one.1.len() >= 6, "episodes ended: {}", one.1.len());
         assert_eq!(one, run(3, uniform), "uniform warm-up: {uniform}");
     }
+}
+
+/// Hold exploration: in every round (share 1) the environment's goal action is what is taken
+/// wherever it is offered (the point mass offers zero force within 0.5 of the origin), the
+/// actor's elsewhere; off, the actor's everywhere.
+#[test]
+fn hold_exploration_takes_the_goal_action_where_offered() {
+    let stored = |hold: f64| {
+        let cfg = LearnerConfig {
+            num_envs: 2,
+            warmup_steps: 10_000,
+            hold_exploration: hold,
+            seed: 1,
+            ..Default::default()
+        };
+        let sac = SacConfig {
+            hidden: vec![8, 8],
+            ..Default::default()
+        };
+        let mut learner = Learner::new(cfg, sac, vec![PointMass::new(), PointMass::new()]);
+        learner.run(2000);
+        let mut batch = getup_rl::Batch::default();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
+        learner.replay.sample(2000, &mut rng, &mut batch);
+        let (mut near, mut far) = (Vec::new(), Vec::new());
+        for (o, a) in batch.obs.chunks(4).zip(batch.act.chunks(2)) {
+            let zero = a.iter().all(|&x| x == 0.0);
+            if o[0].hypot(o[1]) < 0.5 {
+                near.push(zero);
+            } else {
+                far.push(zero);
+            }
+        }
+        (near, far)
+    };
+    let (near, far) = stored(1.0);
+    assert!(
+        near.len() > 100 && far.len() > 100,
+        "{} {}",
+        near.len(),
+        far.len()
+    );
+    assert!(near.iter().all(|&z| z), "the hold where offered");
+    assert!(far.iter().all(|&z| !z), "the actor elsewhere");
+    let (near, _) = stored(0.0);
+    assert!(near.iter().all(|&z| !z), "off: never the hold");
 }

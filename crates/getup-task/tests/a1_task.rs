@@ -665,3 +665,38 @@ fn a_start_on_an_edge_of_the_graph_lies_between_its_two_postures() {
     e.reset(3, &mut obs);
     assert!(spec.posture(e.start_posture().unwrap()).is_some());
 }
+
+/// The goal action the hold exploration tries: the standing posture's targets (with the
+/// standing action centre, near zero), offered while upright, not while lying on the back.
+#[test]
+fn the_goal_action_is_the_stand_offered_only_upright() {
+    let mut obs = vec![0.0f32; 45];
+    let mut e = env(InitMode::Posture("standing".into()));
+    e.reset(0, &mut obs);
+    let mut goal = vec![9.0f32; 12];
+    assert!(e.goal_action(&mut goal));
+    assert!(goal.iter().all(|a| a.abs() < 0.01), "{goal:?}");
+    // Held, it tracks the standing posture's targets.
+    let mut last = Default::default();
+    for _ in 0..25 {
+        last = e.step(&goal, &mut obs);
+    }
+    assert!(last.success, "held from standing, A1 stands");
+    let standing: Vec<f64> = e
+        .world()
+        .robot
+        .spec
+        .posture("standing")
+        .unwrap()
+        .joints
+        .clone();
+    for (t, s) in e.pd_targets().iter().zip(&standing) {
+        assert!((t - s).abs() < 0.01, "{t} vs {s}");
+    }
+    let mut e = env(InitMode::Posture("supine".into()));
+    e.reset(0, &mut obs);
+    assert!(
+        !e.goal_action(&mut goal),
+        "lying on its back: no hold offered"
+    );
+}

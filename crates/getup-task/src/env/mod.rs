@@ -626,6 +626,19 @@ impl Env for FallRecovery {
         true
     }
 
+    /// The standing posture's targets while the base is within `success_max_tilt` of upright:
+    /// the hold a policy that has learnt another stance never tries (Valkyrie,
+    /// docs/stance.md, session 36).
+    fn goal_action(&self, out: &mut [f32]) -> bool {
+        if self.world.base_xmat()[8] < self.cfg.success_max_tilt.cos() {
+            return false;
+        }
+        for (i, (o, &q)) in out.iter_mut().zip(&self.standing_joints).enumerate() {
+            *o = self.target_to_action(i, q) as f32;
+        }
+        true
+    }
+
     fn metrics(&self) -> Vec<(&'static str, f64)> {
         self.last_reward.terms.clone()
     }
