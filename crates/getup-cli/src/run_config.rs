@@ -177,7 +177,16 @@ fn without_changeable(mut table: toml::Table) -> toml::Table {
 /// The run's settings with `changes` (a TOML file, as `--config` takes) laid over them, for a
 /// resumed run that goes on with other settings; refuses a change the checkpoint cannot follow.
 pub fn changed_config(run: &TrainConfig, changes: &Path) -> Result<TrainConfig> {
-    let changed = crate::config_over(run.clone(), changes)?;
+    let mut changed = crate::config_over(run.clone(), changes)?;
+    // The run's config names its starting policy by its absolute path (and that policy's
+    // checksum); a file that names the same folder another way (relative, or through `..`)
+    // names the same start.
+    if let (Some(now), Some(then)) = (changed.warm_start.as_mut(), run.warm_start.as_ref()) {
+        let dir = crate::eval::policy_dir(&now.policy);
+        if dir.canonicalize().is_ok_and(|dir| dir == then.policy) {
+            now.policy = then.policy.clone();
+        }
+    }
     let (before, after) = (
         without_changeable(toml::Table::try_from(run)?),
         without_changeable(toml::Table::try_from(&changed)?),

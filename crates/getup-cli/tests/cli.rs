@@ -902,6 +902,25 @@ replay_capacity = 5000
         "--init-policy",
         policy,
     ]);
+    // So does a resume with a settings file that names the same policy another way (here
+    // through `..`, as the run's own config file was written relative to its folder).
+    let changes = dir.with_extension("same-start.toml");
+    std::fs::write(
+        &changes,
+        format!("[warm_start]\npolicy = \"{policy}\"\n[task]\nsuccess_bonus = 0.5\n"),
+    )
+    .unwrap();
+    getup_ok(&[
+        "train",
+        "--out",
+        d,
+        "--resume",
+        "--episodes",
+        "3",
+        "--config",
+        changes.to_str().unwrap(),
+    ]);
+    std::fs::remove_file(&changes).ok();
     let b1 = concat!(env!("CARGO_MANIFEST_DIR"), "/../../results/b1/policy");
     let other = getup(&[
         "train",
@@ -909,7 +928,7 @@ replay_capacity = 5000
         d,
         "--resume",
         "--episodes",
-        "3",
+        "4",
         "--init-policy",
         b1,
     ]);
@@ -920,7 +939,7 @@ replay_capacity = 5000
     );
     assert!(
         saved(&dir.join("policy")) == saved(Path::new(policy)),
-        "still held at episode 2"
+        "still held at episode 3"
     );
     // A folder without a policy is named.
     let robot_folder = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/a1");

@@ -294,8 +294,8 @@ fn committed_policies_still_stand_from_seeded_falls() {
         ("results/sigmaban/voltage-policy", 6, 5),
         // A robot nobody bundled (docs/robots.md's worked example), from its policy's own copy.
         ("results/go1/policy", 4, 3),
-        // Valkyrie, 60/60 over eval's 60 falls.
-        ("results/valkyrie/policy", 4, 2),
+        // Valkyrie's first standing policy, 60/60 over eval's 60 falls (not on both feet).
+        ("results/valkyrie/still-hold-seed1/policy", 4, 2),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
         assert!(
@@ -316,6 +316,8 @@ fn committed_stance_policies_still_stand_on_all_feet() {
         ("results/b1/policy", 4, 3),
         // The first humanoid on the stance test (60/60 over eval's 60 falls).
         ("results/sigmaban/policy", 6, 5),
+        // Valkyrie after the hold exploration (60/60 and 60/60 on both feet).
+        ("results/valkyrie/policy", 4, 3),
     ] {
         let text = getup_ok(&["eval", "--policy", policy, "--runs", &runs.to_string()]);
         assert!(
