@@ -440,8 +440,11 @@ mod recipe_tests {
             toml::Value::try_from(&a1).unwrap(),
             committed_run_config("a1")
         );
-        // A1 has no train.toml: B1's settings are not every quadruped's.
+        // A1's train.toml holds the hold exploration alone: B1's settings are not every
+        // quadruped's, and the hold is not yet the others'.
         assert!(!a1.task.observe_pd_targets && a1.task.feet_down_reward == 0.0);
+        assert_eq!(a1.learner.hold_exploration, 0.25);
+        assert_eq!(b1.learner.hold_exploration, 0.0);
         let jueying = default_train_config("jueying_pro", None, 0, false).unwrap();
         assert_eq!(
             toml::Value::try_from(&jueying).unwrap(),
