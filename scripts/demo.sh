@@ -3,7 +3,8 @@
 # 90 % of the run's fixed validation falls (or DEMO_MINUTES, 10 by default, whichever comes first;
 # train's last line says which; A1 seed 0 got there at episode 30, 1.9 min, in session 37, where
 # its first successful test rollout, 1.8 min, still fell from supine), then watch it: a GIF and a
-# snapshot strip of the learned policy from a supine fall, and its success over seeded random falls. Then the same for the committed A1 policy.
+# snapshot strip of the learned policy from a supine fall, and its success over seeded random falls.
+# Then the same for the committed A1 policy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes="${DEMO_MINUTES:-10}"
