@@ -87,6 +87,17 @@ impl Default for LearnerConfig {
     }
 }
 
+impl LearnerConfig {
+    /// A message naming the first setting out of its range.
+    pub fn check(&self) -> Result<(), String> {
+        let hold = self.hold_exploration;
+        if !(0.0..=1.0).contains(&hold) {
+            return Err(format!("hold_exploration ({hold}) must lie in [0, 1]"));
+        }
+        Ok(())
+    }
+}
+
 /// Statistics of one `run` call.
 #[derive(Debug, Clone, Default)]
 pub struct CollectStats {
